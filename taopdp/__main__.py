@@ -1,0 +1,3 @@
+from taopdp.cli import main
+
+main()

@@ -1,0 +1,180 @@
+"""The ``taopdp`` command line. Thin: every command calls a library function.
+
+User errors (bad files, unknown names, unsupported combinations) are :class:`TaopdpError`; they
+are printed as one line ``error: ...`` on stderr with exit code 2 and no traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from taopdp.errors import TaopdpError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="UAV routing for urban traffic monitoring (TAOP-DP, OTOP-RV and variants).")
+console = Console()
+
+
+class CliError(TaopdpError):
+    """A bad command-line value."""
+
+
+def _fail_on(exc: Exception) -> None:
+    raise CliError(str(exc)) from None
+
+
+@app.command()
+def solve(
+    instance: Annotated[Path, typer.Argument(help="instance JSON file")],
+    formulation: Annotated[str, typer.Option("--formulation", "-f", help="taop-dp, taop, otop-rv, top")] = "taop-dp",
+    backend: Annotated[str, typer.Option("--backend", "-b", help="highs, cpsat, enum, greedy, pyomo:NAME")] = "enum",
+    time_limit: Annotated[float | None, typer.Option(help="seconds")] = None,
+    gap: Annotated[float | None, typer.Option(help="relative MIP gap, e.g. 0.01")] = None,
+    threads: Annotated[int | None, typer.Option(help="solver threads")] = None,
+    seed: Annotated[int, typer.Option(help="random seed")] = 0,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16)")] = 0.8,
+    model_variant: Annotated[str, typer.Option(help="MILP backends: as-written or strengthened")] = "as-written",
+    export_model: Annotated[Path | None, typer.Option(help="write the MILP as .lp or .mps")] = None,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="write the result JSON here")] = None,
+    verbose: Annotated[bool, typer.Option(help="stream the solver log")] = False,
+) -> None:
+    """Solve one flight of INSTANCE and print the plan (objective re-evaluated, plan verified)."""
+    from taopdp.solve import solve_instance
+
+    if export_model is not None and export_model.suffix not in (".lp", ".mps"):
+        raise CliError(f"--export-model: file must end in .lp or .mps, got {str(export_model)!r}")
+    result, verdict = solve_instance(instance, formulation=formulation, backend=backend,
+                                     time_limit=time_limit, gap=gap, threads=threads, seed=seed,
+                                     beta=beta, model_variant=model_variant,
+                                     export_model=str(export_model) if export_model else None,
+                                     verbose=verbose)
+    _print_result(result, verdict)
+    if output is not None:
+        from taopdp.instance import atomic_write_text
+
+        atomic_write_text(output, result.to_json() + "\n")
+        console.print(f"result written to {output}")
+    if not verdict.ok:
+        raise typer.Exit(1)
+
+
+def _print_result(result, verdict) -> None:
+    table = Table(title=f"{result.instance}: {result.formulation} with {result.backend}")
+    for col in ("UAV", "route", "length (m)", "flight time (s)", "profit"):
+        table.add_column(col, overflow="fold")
+    for r in result.routes:
+        table.add_row(r.uav, " → ".join(map(str, r.vertices)), f"{r.length:,.0f}", f"{r.flight_time:,.1f}",
+                      f"{r.profit:.4f}")
+    console.print(table)
+    fmt = (lambda x: "—" if x is None else f"{x:.6g}")
+    gap = "—" if result.gap is None else f"{100 * result.gap:.3f} %"
+    console.print(f"termination: {result.termination.value}   status: {result.status.value}   "
+                  f"objective: {fmt(result.objective)}   bound: {fmt(result.bound)}   gap: {gap}   "
+                  f"time: {result.wall_time:.3f} s   solver: {result.solver_name} {result.solver_version}")
+    if result.message:
+        console.print(result.message)
+    if result.plan is not None:
+        console.print("verifier: plan OK" if verdict.ok else
+                      "verifier: [red]VIOLATIONS[/red]\n  " + "\n  ".join(verdict.violations))
+
+
+@app.command()
+def verify(
+    instance: Annotated[Path, typer.Argument(help="instance JSON file")],
+    result: Annotated[Path, typer.Argument(help="result JSON written by `taopdp solve --output`")],
+    formulation: Annotated[str | None, typer.Option(help="override the result's formulation")] = None,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta")] = 0.8,
+) -> None:
+    """Check a plan independently of any backend; exit 1 and list every violation if infeasible."""
+    from taopdp.solve import verify_result_file
+
+    verdict, name = verify_result_file(instance, result, formulation=formulation, beta=beta)
+    if verdict.ok:
+        console.print(f"OK: plan is feasible for {name}; objective {verdict.objective:.6f}")
+        return
+    console.print(f"{len(verdict.violations)} violation(s) for {name}:")
+    for v in verdict.violations:
+        console.print(f"  - {v}")
+    raise typer.Exit(1)
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema of the instance format."""
+    from importlib.resources import files
+
+    sys.stdout.write(files("taopdp").joinpath("schemas/instance-v1.schema.json").read_text())
+
+
+@app.command()
+def formulations() -> None:
+    """List the formulations."""
+    from taopdp.formulations import FORMULATIONS
+
+    table = Table("name", "model")
+    for name, cls in FORMULATIONS.items():
+        table.add_row(name, cls.summary)
+    console.print(table)
+
+
+@app.command()
+def backends() -> None:
+    """List the backends, the formulations each supports and whether it is available here."""
+    from taopdp.backends import BACKENDS, get_backend
+
+    table = Table("name", "exact", "formulations", "available", "version", "about")
+    for name in BACKENDS:
+        try:
+            b = get_backend(name)
+        except ImportError as exc:
+            table.add_row(name, "?", "?", f"no ({exc})", "", "")
+            continue
+        ok = b.available()
+        table.add_row(name, "yes" if b.exact else "no", ", ".join(sorted(b.formulations)),
+                      "yes" if ok else "no", b.version() if ok else "", b.summary)
+    console.print(table)
+    console.print("pyomo:NAME runs the reference MILP with any Pyomo MIP solver installed (e.g. pyomo:cbc).")
+
+
+def _register_subcommands() -> None:
+    """Commands that live with their subsystem (simulation, monitoring, experiments)."""
+    import importlib
+
+    for module, how in (("taopdp.simulation.cli", "simulate"), ("taopdp.monitoring.cli", "register"),
+                        ("taopdp.experiments.cli", "register"), ("taopdp.analysis.cli", "register")):
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name == module:
+                continue
+            raise
+        if how == "simulate":
+            app.add_typer(mod.app, name="simulate", help="SUMO ground truth: build the network, run, record.")
+        else:
+            mod.register(app)
+
+
+_register_subcommands()
+
+
+def main() -> None:
+    """Console entry point: one-line errors with exit code 2 for user errors."""
+    try:
+        app()
+    except TaopdpError as exc:
+        Console(stderr=True).print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        Console(stderr=True).print("interrupted", markup=False)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()
