@@ -6,7 +6,6 @@ are printed as one line ``error: ...`` on stderr with exit code 2 and no traceba
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -73,7 +72,10 @@ def _print_result(result, verdict) -> None:
         table.add_row(r.uav, " → ".join(map(str, r.vertices)), f"{r.length:,.0f}", f"{r.flight_time:,.1f}",
                       f"{r.profit:.4f}")
     console.print(table)
-    fmt = (lambda x: "—" if x is None else f"{x:.6g}")
+
+    def fmt(x: float | None) -> str:
+        return "—" if x is None else f"{x:.6g}"
+
     gap = "—" if result.gap is None else f"{100 * result.gap:.3f} %"
     console.print(f"termination: {result.termination.value}   status: {result.status.value}   "
                   f"objective: {fmt(result.objective)}   bound: {fmt(result.bound)}   gap: {gap}   "

@@ -22,7 +22,7 @@ class Route:
 
     @property
     def arcs(self) -> list[tuple[int, int]]:
-        return list(zip(self.vertices[:-1], self.vertices[1:]))
+        return list(zip(self.vertices[:-1], self.vertices[1:], strict=True))
 
 
 @dataclass(frozen=True)

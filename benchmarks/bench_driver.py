@@ -1,0 +1,58 @@
+"""20-flight Sioux Falls run (Algorithm 2) per policy with the exact ``enum`` backend.
+
+Run: ``pytest benchmarks/bench_driver.py -o python_files='bench_*.py'``. Ground truth: seeded
+synthetic flows on the instance's edges (:mod:`taopdp.monitoring.synthetic`, 150 intervals), so
+the benchmark needs no SUMO dataset; set ``TAOPDP_BENCH_DATASET=path.npz`` to use a real one.
+``extra_info`` splits each round's wall time into solver time (sum of the backend's
+``Result.wall_time``) and driver overhead (the rest: weights, instance building, execution,
+estimation, MAE). Protocol and figures: docs/multi-flight.md.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from taopdp.instance import load_instance
+from taopdp.monitoring.driver import run_policy
+from taopdp.monitoring.synthetic import synthetic_ground_truth
+
+SIOUX_GV = Path(__file__).resolve().parent.parent / "instances" / "sioux-gv.json"
+POLICIES = ["ours", "linear", "noinfo", "otop-rv"]
+
+
+@pytest.fixture(scope="module")
+def setting():
+    inst = load_instance(SIOUX_GV)
+    path = os.environ.get("TAOPDP_BENCH_DATASET")
+    if path:
+        from taopdp.monitoring.estimation import load_dataset
+
+        gt = load_dataset(path, inst)
+    else:
+        gt = synthetic_ground_truth(inst, n_intervals=150, seed=7)
+    return inst, gt
+
+
+@pytest.mark.parametrize("policy", POLICIES)
+def test_driver_20_flights(benchmark, setting, policy):
+    inst, gt = setting
+    runs = []
+
+    def once():
+        r = run_policy(inst, gt, policy, flights=20, start=0.0, coverage=0.0, seed=0, backend="enum")
+        runs.append(r)
+        return r
+
+    res = benchmark.pedantic(once, rounds=3, iterations=1, warmup_rounds=1)
+    timed = runs[1:]  # the warm-up round is not timed by pytest-benchmark
+    benchmark.extra_info.update(
+        mae=res.mae,
+        flights=len(res.flights),
+        solver_time_mean=sum(r.solver_time for r in timed) / len(timed),
+        driver_time_mean=sum(r.driver_time for r in timed) / len(timed),
+        wall_time_mean=sum(r.wall_time for r in timed) / len(timed),
+    )
+    assert len(res.flights) == 20

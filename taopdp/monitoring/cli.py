@@ -1,0 +1,252 @@
+"""``taopdp calibrate`` and ``taopdp run``: thin wrappers over the library.
+
+The lead registers them on the main app with :func:`register`. Imports are lazy so that the main
+CLI starts fast. User errors are :class:`~taopdp.errors.TaopdpError` (one-line message, exit 2).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from taopdp.errors import TaopdpError
+
+
+class MonitoringCliError(TaopdpError):
+    """A bad command-line value of ``calibrate`` / ``run``."""
+
+
+def _parse_sizes(text: str) -> list[int] | None:
+    if text in ("all", ""):
+        return None
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            if "-" in part:
+                a, b = part.split("-")
+                out.extend(range(int(a), int(b) + 1))
+            else:
+                out.append(int(part))
+    except ValueError:
+        raise MonitoringCliError(f"--sizes: expected 'all' or a list like '1,2,4-8', got {text!r}") from None
+    return out
+
+
+def _parse_coverage(text: str) -> float:
+    t = text.strip().rstrip("%")
+    try:
+        x = float(t)
+    except ValueError:
+        raise MonitoringCliError(f"--coverage: expected a percentage 0..100, got {text!r}") from None
+    if not 0 <= x <= 100:
+        raise MonitoringCliError(f"--coverage: expected a percentage 0..100, got {text!r}")
+    return x / 100.0
+
+
+def _load_dataset(spec: str, instance):
+    """A dataset file, or ``synthetic[:SEED[:INTERVALS]]`` (seeded synthetic flows, no SUMO)."""
+    if spec.startswith("synthetic"):
+        from taopdp.monitoring.synthetic import synthetic_ground_truth
+
+        parts = spec.split(":")
+        try:
+            seed = int(parts[1]) if len(parts) > 1 and parts[1] else 0
+            n = int(parts[2]) if len(parts) > 2 else 600
+        except ValueError:
+            raise MonitoringCliError(
+                f"--dataset: expected synthetic[:SEED[:INTERVALS]], got {spec!r}"
+            ) from None
+        if instance is None:
+            raise MonitoringCliError("a synthetic dataset needs --instance (its edges)")
+        return synthetic_ground_truth(instance, n_intervals=n, seed=seed)
+    from taopdp.monitoring.estimation import load_dataset
+
+    return load_dataset(spec, instance)
+
+
+def calibrate_cmd(
+    dataset: Annotated[
+        str, typer.Argument(help="ground-truth dataset (.npz), or synthetic[:SEED[:INTERVALS]]")
+    ],
+    output: Annotated[Path, typer.Option("--output", "-o", help="curve JSON")] = Path("curve.json"),
+    plot: Annotated[
+        Path | None,
+        typer.Option(help="PNG of error vs revisit interval with the fits (default: OUTPUT with .png)"),
+    ] = None,
+    instance: Annotated[Path | None, typer.Option(help="instance whose edges (and order) to use")] = None,
+    reps: Annotated[int, typer.Option(help="repetitions per S (Algorithm 1: 10)")] = 10,
+    seed: Annotated[int, typer.Option(help="seed of the random edge selection")] = 0,
+    sizes: Annotated[
+        str, typer.Option(help="observed-edge counts S: 'all' (1..|E|) or e.g. '1-10,20,40'")
+    ] = "all",
+    quantity: Annotated[str, typer.Option(help="flow, density or speed")] = "flow",
+    normalise: Annotated[
+        str, typer.Option(help="paper (fit / 2, as eq. 14), horizon (f(T_h) = 1) or none")
+    ] = "paper",
+    horizon: Annotated[
+        float, typer.Option(help="flight duration T_h in s (for --normalise horizon)")
+    ] = 1800.0,
+    use: Annotated[str, typer.Option(help="fit used by `run --curve FILE`: log (paper) or exp")] = "log",
+) -> None:
+    """Algorithm 1: information-loss curve from DATASET; fit a·ln(t − b) + k and A − B·exp(−t/τ)."""
+    from taopdp.monitoring.calibrate import calibrate
+
+    inst = None
+    if instance is not None:
+        from taopdp.instance import load_instance
+
+        inst = load_instance(instance)
+    gt = _load_dataset(dataset, inst)
+    cal = calibrate(
+        gt,
+        instance=inst,
+        reps=reps,
+        seed=seed,
+        sizes=_parse_sizes(sizes),
+        quantity=quantity,
+        normalise=normalise,
+        horizon=horizon,
+        use=use,
+        source=dataset,
+    )
+    cal.save(output)
+    from taopdp.monitoring.plots import plot_calibration
+
+    png = plot_calibration(cal, plot or output.with_suffix(".png"))
+    for kind, f in cal.fits.items():
+        params = ", ".join(f"{k} = {v:.6g}" for k, v in f.params.items())
+        typer.echo(f"{kind:>3}: {params}   R² = {f.r2:.4f}   RMSE = {f.rmse:.4g}")
+    c = cal.curve()
+    typer.echo(
+        f"normalise: {normalise} (divisor {cal.divisor():.6g}); f(600) = {float(c(600.0)):.4f}, "
+        f"f(1800) = {float(c(1800.0)):.4f}, f(3600) = {float(c(3600.0)):.4f}"
+    )
+    typer.echo(f"curve written to {output}, plot to {png}")
+
+
+def run_cmd(
+    instance: Annotated[
+        Path,
+        typer.Argument(help="instance JSON with GV schedules, or a scenario JSON (instances/scenarios/)"),
+    ],
+    dataset: Annotated[
+        str, typer.Option(help="ground-truth dataset (.npz), or synthetic[:SEED[:INTERVALS]]")
+    ],
+    policy: Annotated[str, typer.Option(help="ours, linear, noinfo, otop-rv")] = "ours",
+    flights: Annotated[int | None, typer.Option(help="GV legs to fly (default: scenario's, else 20)")] = None,
+    start: Annotated[
+        float | None, typer.Option(help="run start, s since the dataset's first interval")
+    ] = None,
+    coverage: Annotated[str, typer.Option(help="historical coverage in percent: 0, 25, 50, 75, 100")] = "0",
+    seed: Annotated[int, typer.Option(help="seed of the coverage subset and the backend")] = 0,
+    backend: Annotated[
+        str, typer.Option("--backend", "-b", help="enum, cpsat, highs, greedy, pyomo:NAME")
+    ] = "enum",
+    output: Annotated[Path, typer.Option("--output", "-o", help="run JSON (CSVs and PNGs beside it)")] = Path(
+        "run.json"
+    ),
+    curve: Annotated[
+        str,
+        typer.Option(
+            help="policy ours: paper (eq. 14), linear, none, or a curve "
+            "JSON from `taopdp calibrate` (FILE or FILE:exp)"
+        ),
+    ] = "paper",
+    time_limit: Annotated[float | None, typer.Option(help="per-flight solver time limit, s")] = None,
+    threads: Annotated[int, typer.Option(help="solver threads")] = 1,
+    fixed_sensors: Annotated[str, typer.Option(help="comma-separated edge ids with fixed sensors")] = "",
+    plots: Annotated[bool, typer.Option(help="write the routes and MAE PNGs")] = True,
+    fresh: Annotated[bool, typer.Option(help="ignore (overwrite) an existing checkpoint")] = False,
+    quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+) -> None:
+    """Algorithm 2: fly FLIGHTS flights with POLICY against DATASET; resumable (OUTPUT.checkpoint.json)."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from taopdp.instance import load_instance
+    from taopdp.monitoring.driver import output_paths, run_policy, write_outputs
+    from taopdp.monitoring.scenario import is_scenario_file, load_scenario
+    from taopdp.plan import SolveOptions
+
+    events, observations, fixed = (), (), [s for s in fixed_sensors.split(",") if s.strip()]
+    if is_scenario_file(instance):
+        sc = load_scenario(instance)
+        inst = sc.instance
+        events, observations = sc.events, sc.observations
+        fixed = list(sc.fixed_sensors) + [f for f in fixed if f not in sc.fixed_sensors]
+        flights = flights if flights is not None else sc.flights
+        start = start if start is not None else sc.start
+    else:
+        inst = load_instance(instance)
+    flights = 20 if flights is None else flights
+    start = 0.0 if start is None else start
+    gt = _load_dataset(dataset, inst)
+    paths = output_paths(output)
+    ckpt = paths["checkpoint"]
+    if fresh:
+        ckpt.unlink(missing_ok=True)
+    try:
+        opts = SolveOptions(seed=seed, threads=threads, time_limit=time_limit)
+    except ValueError as exc:
+        raise MonitoringCliError(str(exc)) from None
+    if curve != "paper" and policy != "ours":
+        raise MonitoringCliError(f"--curve applies to policy 'ours' only (policy is {policy!r})")
+    params = {"curve": curve} if policy == "ours" else {}
+    console = Console(stderr=True)
+    with Progress(
+        TextColumn("[bold]flights"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.description}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=quiet or not console.is_terminal,
+    ) as bar:
+        task = bar.add_task("", total=flights)
+
+        def on_flight(rec, legs_done):
+            bar.update(
+                task,
+                completed=legs_done,
+                description=f"flight {rec.index + 1}: objective {rec.objective:.3f}",
+            )
+
+        result = run_policy(
+            inst,
+            gt,
+            policy,
+            flights=flights,
+            start=start,
+            coverage=_parse_coverage(coverage),
+            seed=seed,
+            backend=backend,
+            policy_params=params,
+            options=opts,
+            events=events,
+            fixed_sensors=fixed,
+            observations=observations,
+            checkpoint=ckpt,
+            on_flight=on_flight,
+        )
+    written = write_outputs(result, output)
+    if plots:
+        from taopdp.monitoring.plots import plot_mae, plot_routes
+
+        plot_routes(inst, result, paths["routes_png"])
+        plot_mae(result, paths["mae_png"])
+    ckpt.unlink(missing_ok=True)
+    if result.replayed:
+        typer.echo(f"resumed: {result.replayed} flights replayed from the checkpoint")
+    typer.echo(result.summary_line())
+    extra = f", {paths['routes_png'].name}, {paths['mae_png'].name}" if plots else ""
+    typer.echo(
+        f"written: {written['json']}, {written['mae_interval'].name}, {written['mae_edge'].name}{extra}"
+    )
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``calibrate`` and ``run`` to the main ``taopdp`` app."""
+    app.command("calibrate")(calibrate_cmd)
+    app.command("run")(run_cmd)

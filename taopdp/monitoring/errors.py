@@ -1,0 +1,31 @@
+"""User errors of the monitoring layer (the CLI turns them into one-line messages, exit code 2)."""
+
+from __future__ import annotations
+
+from taopdp.errors import TaopdpError
+
+# One class for every dataset problem: the simulation layer's (a TaopdpError), re-exported here.
+from taopdp.simulation.dataset import DatasetError
+
+
+class CurveError(TaopdpError):
+    """An information-loss curve file or specification is malformed."""
+
+
+class PolicyError(TaopdpError):
+    """Unknown policy name or bad policy parameters."""
+
+
+class ScenarioError(TaopdpError):
+    """A scenario file (rerouting events, fixed sensors, external observations) is malformed."""
+
+
+class CheckpointError(TaopdpError):
+    """A checkpoint file belongs to a different run or cannot be read."""
+
+
+class RunError(TaopdpError):
+    """A flight could not be planned (e.g. a new rendezvous is out of reach of the remaining budget)."""
+
+
+__all__ = ["CheckpointError", "CurveError", "DatasetError", "PolicyError", "RunError", "ScenarioError"]
