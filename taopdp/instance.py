@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tempfile
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -152,7 +153,7 @@ def instance_to_dict(inst: Instance) -> dict[str, Any]:
         "uavs": [{"id": u.id, "start": u.start, "end": u.end, "speed": u.speed, "budget": u.budget}
                  for u in inst.uavs],
         "weights": {"default": default,
-                    "edges": {e.id: w for e, w in zip(net.edges, inst.weights) if w != default}},
+                    "edges": {e.id: w for e, w in zip(net.edges, inst.weights, strict=True) if w != default}},
         "decay": inst.decay,
     }
     if inst.prizes:
@@ -203,7 +204,12 @@ def load_instance(path: str | os.PathLike) -> Instance:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise InstanceError(src, "", f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+        raise InstanceError(src, "",
+                            f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+    except ValueError as exc:          # e.g. an integer literal of more than 4300 digits
+        raise InstanceError(src, "", f"not valid JSON ({_one_line(str(exc))[:80]})") from None
+    except RecursionError:
+        raise InstanceError(src, "", "not a valid instance (JSON nested too deeply)") from None
     return instance_from_dict(data, src)
 
 
@@ -214,7 +220,15 @@ class _Reader:
         self.src = src
 
     def fail(self, where: str, problem: str):
-        raise InstanceError(self.src, where, problem)
+        # field paths contain user-supplied keys: keep the message on one line
+        raise InstanceError(self.src, _one_line(where), _one_line(problem))
+
+    def known(self, d: dict, where: str, allowed: tuple[str, ...]) -> None:
+        """Reject unknown fields, so that a misspelt optional field is not silently ignored."""
+        for key in d:
+            if key not in allowed:
+                self.fail(where or "(top level)",
+                          f"unknown field {key!r} (expected one of {', '.join(allowed)})")
 
     def obj(self, d: Any, where: str) -> dict:
         if not isinstance(d, dict):
@@ -231,6 +245,10 @@ class _Reader:
     def num(self, v: Any, where: str, *, positive: bool = False, nonneg: bool = False) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             self.fail(where, f"expected a number, got {_show(v)}")
+        try:
+            v = float(v)
+        except OverflowError:
+            self.fail(where, f"number too large, got {_show(v)}")
         if not math.isfinite(v):
             self.fail(where, f"must be finite, got {v!r}")
         if positive and v <= 0:
@@ -257,10 +275,23 @@ class _Reader:
         return v
 
 
+def _one_line(s: str) -> str:
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in s)
+
+
+_TOP_FIELDS = ("format", "version", "name", "description", "units", "network", "uavs", "weights", "decay",
+               "prizes", "gv_schedules")
+_UNITS = {"length": "m", "time": "s", "speed": "m/s"}
+
+
 def _show(v: Any) -> str:
-    s = json.dumps(v) if not isinstance(v, float) or math.isfinite(v) else repr(v)
+    try:
+        s = json.dumps(v) if not isinstance(v, float) or math.isfinite(v) else repr(v)
+    except (TypeError, ValueError, RecursionError):
+        s = "<unprintable>"
     s = s if len(s) <= 40 else s[:37] + "..."
-    return f"{type(v).__name__ if not isinstance(v, (dict, list)) else ('object' if isinstance(v, dict) else 'list')} {s}"
+    kind = "object" if isinstance(v, dict) else "list" if isinstance(v, list) else type(v).__name__
+    return f"{kind} {s}"
 
 
 def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
@@ -271,13 +302,24 @@ def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
     if fmt != FORMAT:
         r.fail("format", f"expected {FORMAT!r}, got {_show(fmt)}")
     version = r.get(data, "version", "")
-    if version != VERSION:
+    if isinstance(version, bool) or version != VERSION:
         r.fail("version", f"unsupported version {_show(version)} (this taopdp reads version {VERSION})")
     name = r.get(data, "name", "", default="unnamed")
     if not isinstance(name, str):
         r.fail("name", f"expected a string, got {_show(name)}")
+    r.known(data, "", _TOP_FIELDS)
+    description = r.get(data, "description", "", default="")
+    if not isinstance(description, str):
+        r.fail("description", f"expected a string, got {_show(description)}")
+    units = r.obj(r.get(data, "units", "", default=dict(_UNITS)), "units")
+    r.known(units, "units", tuple(_UNITS))
+    for key, unit in _UNITS.items():
+        if units.get(key, unit) != unit:
+            r.fail(f"units.{key}", f"must be {unit!r} (the format is in SI units; convert the values), "
+                                   f"got {_show(units[key])}")
 
     net = r.obj(r.get(data, "network", ""), "network")
+    r.known(net, "network", ("crs", "nodes", "edges"))
     crs = r.get(net, "crs", "network", default="lonlat")
     if crs not in ("lonlat", "xy"):
         r.fail("network.crs", f"expected 'lonlat' or 'xy', got {_show(crs)}")
@@ -286,6 +328,7 @@ def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
     for i, nd in enumerate(r.list_(r.get(net, "nodes", "network"), "network.nodes")):
         w = f"network.nodes[{i}]"
         r.obj(nd, w)
+        r.known(nd, w, ("id", "x", "y"))
         nid = r.int_(r.get(nd, "id", w), f"{w}.id")
         if nid in seen_nodes:
             r.fail(f"{w}.id", f"duplicate node id {nid}")
@@ -301,6 +344,7 @@ def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
     for i, ed in enumerate(r.list_(r.get(net, "edges", "network"), "network.edges")):
         w = f"network.edges[{i}]"
         r.obj(ed, w)
+        r.known(ed, w, ("id", "tail", "head", "length", "lanes", "capacity"))
         eid = r.str_(r.get(ed, "id", w), f"{w}.id")
         if eid in seen_edges:
             r.fail(f"{w}.id", f"duplicate edge id {eid!r} (also network.edges[{seen_edges[eid]}])")
@@ -329,6 +373,7 @@ def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
     for i, ud in enumerate(r.list_(r.get(data, "uavs", ""), "uavs")):
         w = f"uavs[{i}]"
         r.obj(ud, w)
+        r.known(ud, w, ("id", "start", "end", "speed", "budget"))
         uid = r.str_(r.get(ud, "id", w), f"{w}.id")
         if uid in uav_ids:
             r.fail(f"{w}.id", f"duplicate UAV id {uid!r}")
@@ -360,21 +405,25 @@ def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
     prizes: dict[int, float] = {}
     pd = r.obj(data.get("prizes", {}), "prizes")
     for key, v in pd.items():
-        try:
-            nid = int(key)
-        except ValueError:
-            r.fail(f"prizes.{key}", "key must be a node id")
+        if not (isinstance(key, str) and re.fullmatch(r"-?[0-9]+", key)):
+            r.fail(f"prizes.{key}", f"key must be a node id written as a decimal integer, got {key!r}")
+        nid = int(key)
         if nid not in seen_nodes:
             r.fail(f"prizes.{key}", f"unknown node {nid}")
+        if nid in prizes:
+            r.fail(f"prizes.{key}", f"node {nid} has two prizes")
         prizes[nid] = r.num(v, f"prizes.{key}", nonneg=True)
 
     schedules: list[GVSchedule] = []
     for i, gd in enumerate(r.list_(data.get("gv_schedules", []), "gv_schedules", nonempty=False)):
         w = f"gv_schedules[{i}]"
         r.obj(gd, w)
+        r.known(gd, w, ("uav", "cycle", "period", "offset"))
         uid = r.str_(r.get(gd, "uav", w), f"{w}.uav")
         if uid not in uav_ids:
             r.fail(f"{w}.uav", f"unknown UAV {uid!r}")
+        if any(g.uav == uid for g in schedules):
+            r.fail(f"{w}.uav", f"UAV {uid!r} already has a schedule")
         cycle = r.list_(r.get(gd, "cycle", w), f"{w}.cycle")
         for j, v in enumerate(cycle):
             r.int_(v, f"{w}.cycle[{j}]")
@@ -386,4 +435,4 @@ def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
 
     return Instance(name=name, network=network, uavs=tuple(uavs), weights=tuple(weights),
                     decay=decay, prizes=prizes, gv_schedules=tuple(schedules),
-                    description=str(data.get("description", "")))
+                    description=description)
