@@ -107,6 +107,37 @@ def verify(
     raise typer.Exit(1)
 
 
+@app.command("import-tntp")
+def import_tntp(
+    folder: Annotated[Path, typer.Argument(help="TNTP network folder (*_net.tntp + node coordinates)")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write")],
+    uavs: Annotated[str, typer.Option(help="'auto' or START:END pairs, e.g. '4:22,22:4'")] = "auto",
+    n_uavs: Annotated[int, typer.Option(help="number of UAVs when --uavs auto")] = 2,
+    speed: Annotated[float, typer.Option(help="UAV speed, m/s")] = 1000.0 / 60.0,
+    budget: Annotated[float, typer.Option(help="flight budget T, s")] = 1800.0,
+    decay: Annotated[float, typer.Option(help="decay constant c, s")] = 900.0,
+    weight: Annotated[float, typer.Option(help="weight of every edge")] = 1.0,
+    crs: Annotated[str | None, typer.Option(help="override: lonlat or xy")] = None,
+    coord_unit: Annotated[str | None, typer.Option(help="override: unit of xy coordinates (m, km, ft, mi)")] = None,
+    lengths: Annotated[str, typer.Option(help="coords (distance of end nodes) or tntp (length column)")] = "coords",
+    length_unit: Annotated[str | None, typer.Option(help="override: unit of the length column")] = None,
+    name: Annotated[str | None, typer.Option(help="instance name")] = None,
+) -> None:
+    """Build an instance from any TNTP network (units of the known networks are applied)."""
+    from taopdp.builders import instance_from_tntp_dir
+    from taopdp.instance import save_instance
+
+    overrides = {k: v for k, v in (("crs", crs), ("coord_unit", coord_unit), ("length_unit", length_unit))
+                 if v is not None}
+    inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=n_uavs, speed=speed, budget=budget, decay=decay,
+                                  weight=weight, lengths=lengths, name=name, **overrides)
+    save_instance(inst, output)
+    lens = [e.length for e in inst.network.edges]
+    console.print(f"{output}: {len(inst.network.nodes)} nodes, {inst.network.n_edges} edges "
+                  f"({min(lens):,.1f}–{max(lens):,.1f} m), UAVs "
+                  + ", ".join(f"{u.id} {u.start}→{u.end}" for u in inst.uavs))
+
+
 @app.command()
 def schema() -> None:
     """Print the JSON Schema of the instance format."""
