@@ -1,0 +1,365 @@
+"""The ``greedy`` heuristic backend: feasibility, determinism, incremental values, quality.
+
+Brute force (every combination of budget-feasible simple paths) gives the optimum of small random
+instances; greedy must never exceed it and should usually reach it. The Sioux Falls optimum of
+TAOP-DP is recomputed here by enumerating both UAVs' paths (~1000 each).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taopdp.backends import get_backend
+from taopdp.backends.greedy import GreedyBackend, Search
+from taopdp.formulations import get_formulation
+from taopdp.instance import UAV, Instance, load_instance
+from taopdp.network import Edge, Node, RoadNetwork
+from taopdp.plan import Plan, Route, SolutionStatus, SolveOptions, TerminationCondition
+from taopdp.verify import verify_plan
+
+ROOT = Path(__file__).resolve().parents[2]
+SIOUX = ROOT / "instances" / "sioux.json"
+CHAO = ROOT / "data" / "benchmarks" / "top_chao1996"
+FORMULATIONS = ("taop-dp", "taop", "otop-rv", "top")
+
+
+# -- instance builders ---------------------------------------------------------------------------
+def random_instance(rng: random.Random, n: int, n_uavs: int, *, p_edge: float = 0.5,
+                    closed: bool = False) -> Instance:
+    """Connected random undirected road graph (both directions, own weight each), random prizes."""
+    pts = {i: (rng.uniform(0, 100), rng.uniform(0, 100)) for i in range(1, n + 1)}
+    und = {(i, i + 1) for i in range(1, n)}                      # a path keeps it connected
+    und |= {(a, b) for a, b in itertools.combinations(pts, 2) if rng.random() < p_edge}
+    edges = []
+    for a, b in sorted(und):
+        ln = math.dist(pts[a], pts[b]) * rng.uniform(1.0, 1.3)
+        edges += [Edge(f"{a}-{b}", a, b, ln), Edge(f"{b}-{a}", b, a, ln)]
+    net = RoadNetwork(tuple(Node(i, *pts[i]) for i in pts), tuple(edges), crs="xy")
+    uavs = []
+    for k in range(n_uavs):
+        s = rng.randint(1, n)
+        e = s if closed else rng.choice([v for v in pts if v != s])
+        uavs.append(UAV(f"u{k}", s, e, rng.uniform(1.0, 2.0), rng.uniform(80, 250)))
+    weights = tuple(float(rng.randint(0, 5)) for _ in edges)
+    prizes = {v: float(rng.randint(0, 9)) for v in pts}
+    return Instance("random", net, tuple(uavs), weights, decay=rng.uniform(50, 300), prizes=prizes)
+
+
+def chao_instance(path: Path) -> Instance:
+    """Chao et al. (1996) TOP file: complete graph, Euclidean lengths, speed 1, budget tmax."""
+    lines = path.read_text().split("\n")
+    n, m, tmax = int(lines[0].split()[1]), int(lines[1].split()[1]), float(lines[2].split()[1])
+    pts = [tuple(map(float, line.split())) for line in lines[3:3 + n]]
+    nodes = tuple(Node(i, x, y) for i, (x, y, _) in enumerate(pts))
+    edges = tuple(Edge(f"{a}-{b}", a, b, math.dist(pts[a][:2], pts[b][:2]))
+                  for a in range(n) for b in range(n) if a != b)
+    net = RoadNetwork(nodes, edges, crs="xy")
+    prizes = {i: s for i, (_, _, s) in enumerate(pts) if s}
+    uavs = tuple(UAV(f"u{k}", 0, n - 1, 1.0, tmax) for k in range(m))
+    return Instance(path.stem, net, uavs, (0.0,) * len(edges), prizes=prizes)
+
+
+# -- brute force -----------------------------------------------------------------------------------
+def simple_paths(inst: Instance, u: UAV) -> list[tuple[int, ...]]:
+    """Every route of ``u`` within its budget: simple paths s->e, or tours and (s,) if s = e."""
+    net = inst.network
+    out = [(u.start,)] if u.start == u.end else []
+
+    def dfs(path: list[int], t: float) -> None:
+        for k in net.out_edges[path[-1]]:
+            y = net.edges[k].head
+            t2 = t + net.edges[k].length / u.speed
+            if t2 > u.budget:
+                continue
+            if y == u.end:
+                out.append((*path, y))
+                if u.start != u.end:
+                    continue
+            if y not in path:
+                dfs([*path, y], t2)
+
+    dfs([u.start], 0.0)
+    return out
+
+
+def brute_force(inst: Instance, form) -> float | None:
+    best = None
+    for combo in itertools.product(*(simple_paths(inst, u) for u in inst.uavs)):
+        plan = Plan(tuple(Route(u.id, r) for u, r in zip(inst.uavs, combo, strict=True)))
+        if form.violations(inst, plan):
+            continue
+        v = form.evaluate(inst, plan)
+        best = v if best is None else max(best, v)
+    return best
+
+
+def sioux_taop_dp_optimum(inst: Instance) -> float:
+    """Route profits of TAOP-DP are separable; best pair of paths with disjoint edge pairs."""
+    form = get_formulation("taop-dp")
+    net = inst.network
+    sides = []
+    for u in inst.uavs:
+        rows = []
+        for r in simple_paths(inst, u):
+            plan = Plan((Route(u.id, r),))
+            pairs = [net.pair_id[net.edge_index(a, b)] for a, b in zip(r, r[1:], strict=False)]
+            if len(set(pairs)) < len(pairs):        # out-and-back tour: eq. 5 forbids it
+                continue
+            mask = sum(1 << p for p in pairs)
+            rows.append((form.route_profits(inst, plan)[u.id], mask))
+        sides.append(sorted(rows, reverse=True))
+    (a_side, b_side), best = sides, -math.inf
+    for va, ma in a_side:
+        if va + b_side[0][0] <= best:
+            break
+        for vb, mb in b_side:
+            if va + vb <= best:
+                break
+            if not ma & mb:
+                best = va + vb
+                break
+    return best
+
+
+def solve(inst, name, seed=0, **opts):
+    form = get_formulation(name)
+    res = get_backend("greedy").solve(inst, form, SolveOptions(seed=seed, **opts))
+    if res.plan is not None:
+        verdict = verify_plan(inst, form, res.plan, res.objective)
+        assert verdict.ok, verdict.violations
+    return res
+
+
+# -- tests -------------------------------------------------------------------------------------------
+def test_registered_and_declared():
+    b = get_backend("greedy")
+    assert isinstance(b, GreedyBackend)
+    assert b.name == "greedy" and not b.exact and b.available()
+    assert b.formulations == frozenset(FORMULATIONS)
+
+
+@pytest.mark.parametrize("name", FORMULATIONS)
+def test_incremental_value_matches_evaluate(name):
+    """The search's own objective equals formulation.evaluate in every visited state."""
+    rng = random.Random(7)
+    form = get_formulation(name)
+    for trial in range(6):
+        inst = random_instance(rng, 7, 2, closed=trial % 3 == 0)
+        s = Search(inst, form)
+        if s.unreachable_uavs() or not s.initial():
+            continue
+        for step in range(8):
+            if step % 2:
+                s.ruin(rng)
+            else:
+                s.improve(step == 0, math.inf, rng, 0.5)
+            plan = s.plan()
+            assert not form.violations(inst, plan), (plan, form.violations(inst, plan))
+            assert s.value() == pytest.approx(form.evaluate(inst, plan), abs=1e-9)
+
+
+@pytest.mark.parametrize("name", FORMULATIONS)
+def test_never_above_brute_force_and_usually_optimal(name):
+    rng = random.Random(2024)
+    form = get_formulation(name)
+    hits = total = 0
+    for trial in range(12):
+        inst = random_instance(rng, 6, 1 + trial % 2, closed=trial % 4 == 3)
+        opt = brute_force(inst, form)
+        res = solve(inst, name, seed=trial)
+        if opt is None:
+            assert res.plan is None
+            continue
+        assert res.plan is not None, res.message
+        assert res.objective <= opt + 1e-9
+        total += 1
+        hits += res.objective >= opt - 1e-6
+    assert total >= 8 and hits >= total - 1, (hits, total)
+
+
+def test_infeasible_is_proved():
+    net = RoadNetwork((Node(1, 0, 0), Node(2, 100, 0)),
+                      (Edge("a", 1, 2, 100.0), Edge("b", 2, 1, 100.0)), crs="xy")
+    inst = Instance("line", net, (UAV("u", 1, 2, 1.0, 99.0),), (1.0, 1.0))
+    for name in FORMULATIONS:
+        res = solve(inst, name)
+        assert res.termination is TerminationCondition.INFEASIBLE
+        assert res.status is SolutionStatus.NO_SOLUTION and res.plan is None
+        assert "shortest path" in res.message
+
+
+def test_disconnected_end_is_infeasible():
+    net = RoadNetwork((Node(1, 0, 0), Node(2, 100, 0), Node(3, 5, 5)),
+                      (Edge("a", 1, 2, 100.0), Edge("b", 2, 1, 100.0)), crs="xy")
+    inst = Instance("cut", net, (UAV("u", 1, 3, 1.0, 1e6),), (1.0, 1.0))
+    res = solve(inst, "taop-dp")
+    assert res.termination is TerminationCondition.INFEASIBLE and "unreachable" in res.message
+
+
+def triangle(budget: float, weights=(1.0,) * 6) -> Instance:
+    """1-2-3 triangle, 100 m sides, both directions; one UAV 1 -> 1 at 1 m/s."""
+    nodes = (Node(1, 0, 0), Node(2, 100, 0), Node(3, 50, 80))
+    edges = []
+    for a, b in ((1, 2), (2, 3), (1, 3)):
+        edges += [Edge(f"{a}-{b}", a, b, 100.0), Edge(f"{b}-{a}", b, a, 100.0)]
+    return Instance("tri", RoadNetwork(nodes, tuple(edges), crs="xy"), (UAV("u", 1, 1, 1.0, budget),),
+                    tuple(weights), decay=1000.0, prizes={2: 5.0, 3: 1.0})
+
+
+def test_closed_tour():
+    # budget 300: the triangle 1-2-3-1 (no 2-cycle 1-2-1: eq. 5 forbids the pair twice)
+    res = solve(triangle(300.0), "taop")
+    assert res.objective == pytest.approx(6.0)
+    vs = res.plan.route("u").vertices
+    assert vs[0] == vs[-1] == 1 and len(vs) == 4
+    # taop-dp: (2 - 0.2) + (2 - 0.4) + (2 - 0.6) = 4.8
+    assert solve(triangle(300.0), "taop-dp").objective == pytest.approx(4.8)
+    # otop-rv: the tour (6 * 0.5^0.8 = 3.45) beats the out-and-back 1-2-1 (q = 1 on {1,2}: 2)
+    assert solve(triangle(300.0), "otop-rv").objective == pytest.approx(6 * 0.5 ** 0.8)
+    # top: the tour 1-2-3-1 collects 5 + 1
+    assert solve(triangle(300.0), "top").objective == pytest.approx(6.0)
+
+
+def test_closed_tour_out_and_back_and_stay():
+    # budget 250: no triangle; otop-rv flies 1-2-1 (pair {1,2} twice, q = 1): w = 2
+    assert solve(triangle(250.0), "otop-rv").plan.route("u").vertices in ((1, 2, 1), (1, 3, 1))
+    assert solve(triangle(250.0), "otop-rv").objective == pytest.approx(2.0)
+    # taop: eq. 5 forbids the out-and-back, so the UAV stays
+    res = solve(triangle(250.0), "taop")
+    assert res.plan.route("u").vertices == (1,) and res.objective == 0.0
+    # budget 50: nothing reachable, stay
+    assert solve(triangle(50.0), "top").plan.route("u").vertices == (1,)
+
+
+def test_pair_once_shares_edges_between_uavs():
+    """Two UAVs 1 -> 3 on the triangle: one flies 1-3, the other 1-2-3 (not 1-3 again)."""
+    inst = triangle(1000.0)
+    inst = inst.with_uavs([UAV("a", 1, 3, 1.0, 1000.0), UAV("b", 1, 3, 1.0, 1000.0)])
+    res = solve(inst, "taop")
+    assert res.objective == pytest.approx(6.0)
+    assert sorted(len(r.vertices) for r in res.plan.routes) == [2, 3]
+
+
+def test_start_plan_by_negotiation():
+    """Both UAVs 1 -> 4: the shortest path 1-2-3-4 of the first leaves the second no way out, in
+    either order; negotiated congestion finds 1-2-4 + 1-3-4."""
+    pts = {1: (0, 0), 2: (1, 1), 3: (1, -1), 4: (2, 0)}
+    edges = []
+    for a, b, ln in ((1, 2, 1.0), (2, 3, 1.0), (3, 4, 1.0), (1, 3, 2.5), (2, 4, 2.5)):
+        edges += [Edge(f"{a}-{b}", a, b, ln), Edge(f"{b}-{a}", b, a, ln)]
+    net = RoadNetwork(tuple(Node(i, *p) for i, p in pts.items()), tuple(edges), crs="xy")
+    inst = Instance("trap", net, (UAV("a", 1, 4, 1.0, 4.0), UAV("b", 1, 4, 1.0, 4.0)),
+                    (1.0,) * len(edges), decay=100.0)
+    res = solve(inst, "taop")
+    assert res.objective == pytest.approx(8.0)
+    assert sorted(r.vertices for r in res.plan.routes) == [(1, 2, 4), (1, 3, 4)]
+
+
+def test_no_start_plan_is_not_called_infeasible():
+    """Two UAVs 1 -> 2 over a single edge: eq. 5 makes it infeasible, which greedy cannot prove."""
+    net = RoadNetwork((Node(1, 0, 0), Node(2, 1, 0)), (Edge("a", 1, 2, 1.0), Edge("b", 2, 1, 1.0)),
+                      crs="xy")
+    inst = Instance("bridge", net, (UAV("a", 1, 2, 1.0, 5.0), UAV("b", 1, 2, 1.0, 5.0)), (1.0, 1.0))
+    res = solve(inst, "taop-dp")
+    assert res.termination is TerminationCondition.COMPLETED
+    assert res.plan is None and res.status is SolutionStatus.NO_SOLUTION
+    assert "not proven" in res.message
+    assert solve(inst, "otop-rv").objective == pytest.approx(2.0)      # sharing allowed there
+
+
+def test_same_seed_same_plan():
+    inst = load_instance(SIOUX)
+    for name in ("taop-dp", "otop-rv"):
+        a, b = solve(inst, name, seed=3), solve(inst, name, seed=3)
+        assert a.plan == b.plan and a.objective == b.objective
+    rng = random.Random(5)
+    inst = random_instance(rng, 8, 2)
+    assert solve(inst, "top", seed=11).plan == solve(inst, "top", seed=11).plan
+
+
+def test_time_limit_returns_the_start_plan():
+    inst = load_instance(SIOUX)
+    res = solve(inst, "taop-dp", time_limit=1e-9)
+    assert res.termination is TerminationCondition.TIME_LIMIT
+    assert res.status is SolutionStatus.FEASIBLE and res.plan is not None
+
+
+def test_sioux_taop_dp_within_one_percent():
+    inst = load_instance(SIOUX)
+    opt = sioux_taop_dp_optimum(inst)
+    assert opt == pytest.approx(19.82247, abs=1e-4)
+    res = solve(inst, "taop-dp", seed=0)
+    assert res.termination is TerminationCondition.COMPLETED
+    assert opt * 0.99 <= res.objective <= opt + 1e-9
+    assert res.wall_time < 10
+
+
+def test_dense_moves_match_the_generic_search():
+    """Vectorised TOP moves (insert/remove/replace, 2-opt) agree with the generic search."""
+    rng = random.Random(3)
+    pts = [(rng.uniform(0, 20), rng.uniform(0, 20)) for _ in range(14)]
+    nodes = tuple(Node(i, *p) for i, p in enumerate(pts))
+    edges = tuple(Edge(f"{a}-{b}", a, b, math.dist(pts[a], pts[b]))
+                  for a in range(14) for b in range(14) if a != b)
+    net = RoadNetwork(nodes, edges, crs="xy")
+    inst = Instance("dense", net, (UAV("a", 0, 13, 1.0, 60.0), UAV("b", 0, 13, 1.0, 60.0)),
+                    (0.0,) * len(edges), prizes={i: float(rng.randint(1, 9)) for i in range(1, 13)})
+    s = Search(inst, get_formulation("top"), max_interior=1, max_span=3)
+    assert s.dense
+    s.set_routes([[0, 3, 7, 1, 13], [0, 5, 2, 13]])
+    free = np.array([y for y in range(s.n) if s.prize[y] > 0 and not s.vc[y]], dtype=int)
+    for k in range(2):
+        for ratio in (False, True):
+            fast = s.dense_node_best(k, ratio, -math.inf, free, None, 0.0)
+            slow = [s.best_segment(k, p, q, ratio, -math.inf) for p, q in s.segments(k)]
+            slow = max((c for c in slow if c is not None), key=lambda c: c[0], default=None)
+            assert (fast is None) == (slow is None)
+            if fast is not None:
+                assert fast[0][0] == pytest.approx(slow[0], rel=1e-9)
+        # 2-opt: brute force over reversals
+        r = s.routes[k]
+        best = min((s._length(r[:p + 1] + r[q - 1:p:-1] + r[q:]) - s.cum[k][-1], p, q)
+                   for p in range(len(r) - 3) for q in range(p + 3, len(r)))
+        got = s.two_opt(k, -math.inf)
+        assert got[2] == pytest.approx(best[0])
+
+
+def test_dense_search_states_are_consistent():
+    """TOP on a complete graph (vectorised moves, cached between sweeps): every state feasible,
+    its value equal to evaluate, and a local optimum stays one when the cache is dropped."""
+    rng = random.Random(9)
+    pts = [(rng.uniform(0, 30), rng.uniform(0, 30)) for _ in range(25)]
+    edges = tuple(Edge(f"{a}-{b}", a, b, math.dist(pts[a], pts[b]))
+                  for a in range(25) for b in range(25) if a != b)
+    net = RoadNetwork(tuple(Node(i, *p) for i, p in enumerate(pts)), edges, crs="xy")
+    inst = Instance("dense", net, tuple(UAV(f"u{k}", 0, 24, 1.0, 70.0) for k in range(3)),
+                    (0.0,) * len(edges), prizes={i: float(rng.randint(1, 9)) for i in range(1, 24)})
+    form = get_formulation("top")
+    s = Search(inst, form)
+    assert s.dense and s.initial()
+    for step in range(10):
+        if step % 2:
+            s.ruin(rng)
+        else:
+            assert s.improve(step % 4 == 0, math.inf, rng, 0.5)
+            if step % 4:
+                s._dense_cache.clear()
+                assert s.sweep(False) is None
+        plan = s.plan()
+        assert not form.violations(inst, plan)
+        assert s.value() == pytest.approx(form.evaluate(inst, plan))
+
+
+def test_chao_instance_near_best_known():
+    known = {r["instance"]: float(r["best_known"]) for r in csv.DictReader(
+        (CHAO / "known_values.csv").open())}
+    inst = chao_instance(CHAO / "p1.2.h.txt")
+    res = solve(inst, "top", seed=0)
+    assert known["p1.2.h"] * 0.95 <= res.objective <= known["p1.2.h"]
