@@ -1,0 +1,262 @@
+"""Exact enumeration backend ``enum``: hand-checked optima, infeasibility, closed tours, the
+Sioux Falls optima, refusal above MAX_PATHS, and random small instances against brute force."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+from pathlib import Path
+
+import networkx as nx
+import pytest
+
+from taopdp.backends.enumeration import EnumBackend
+from taopdp.formulations import get_formulation
+from taopdp.instance import UAV, Instance, load_instance
+from taopdp.network import Edge, Node, RoadNetwork
+from taopdp.plan import Plan, Route, SolutionStatus, SolveOptions, TerminationCondition
+from taopdp.verify import verify_plan
+
+SIOUX = Path(__file__).resolve().parents[2] / "instances" / "sioux.json"
+F1 = 0.5 ** 0.8
+
+
+def kite(uavs) -> Instance:
+    """Pairs (both directions), speed 10 m/s, c = 100 s (so d = W / 100 per pair):
+
+    {1,2} 100 m = 10 s, W = 2 | {2,3} 200 m = 20 s, W = 3 + 1 = 4 | {1,3} 400 m = 40 s, W = 2
+    {3,4} 100 m = 10 s, W = 2 | {2,4} 500 m = 50 s, W = 3 + 3 = 6
+    """
+    nodes = tuple(Node(i, float(i), 0.0) for i in (1, 2, 3, 4))
+    spec = [(1, 2, 100.0, 1.0, 1.0), (2, 3, 200.0, 3.0, 1.0), (1, 3, 400.0, 1.0, 1.0),
+            (3, 4, 100.0, 1.0, 1.0), (2, 4, 500.0, 3.0, 3.0)]
+    edges, w = [], []
+    for a, b, ln, wab, wba in spec:
+        edges += [Edge(f"{a}-{b}", a, b, ln), Edge(f"{b}-{a}", b, a, ln)]
+        w += [wab, wba]
+    return Instance("kite", RoadNetwork(nodes, tuple(edges), crs="xy"), tuple(uavs), tuple(w), decay=100.0)
+
+
+def square(m: int, budget: float) -> Instance:
+    """TOP: depot 1 (0,0) prize 1; 2 (3,0) prize 4; 3 (3,4) prize 7; 4 (0,4) prize 5; complete graph."""
+    pts = {1: (0, 0), 2: (3, 0), 3: (3, 4), 4: (0, 4)}
+    nodes = tuple(Node(i, float(x), float(y)) for i, (x, y) in pts.items())
+    edges = tuple(Edge(f"{a}-{b}", a, b, math.dist(pts[a], pts[b])) for a in pts for b in pts if a != b)
+    uavs = tuple(UAV(f"u{k}", 1, 1, 1.0, budget) for k in range(m))
+    return Instance("square", RoadNetwork(nodes, edges, crs="xy"), uavs, (0.0,) * len(edges),
+                    prizes={1: 1.0, 2: 4.0, 3: 7.0, 4: 5.0})
+
+
+def u(uid: str, s: int, e: int, budget: float) -> UAV:
+    return UAV(uid, s, e, 10.0, budget)
+
+
+#: (id, formulation, instance factory, optimum worked out by hand)
+CASES = [
+    # budget 40: only 1-2-3-4 (10+20+10 s); arrivals 10, 30, 40:
+    # (2 - 0.02*10) + (4 - 0.04*30) + (2 - 0.02*40) = 1.8 + 2.8 + 1.2
+    ("dp-40", "taop-dp", lambda: kite([u("a", 1, 4, 40)]), 5.8),
+    # budget 60 adds 1-3-4 = (2 - 0.8) + (2 - 1.0) = 2.2 and 1-2-4 = (2 - 0.2) + (6 - 0.06*60) = 4.2
+    ("dp-60", "taop-dp", lambda: kite([u("a", 1, 4, 60)]), 5.8),
+    # budget 120 adds 1-3-2-4 (110 s): (2 - 0.8) + (4 - 2.4) + (6 - 6.6) = 2.2 — decay makes it lose
+    ("dp-120", "taop-dp", lambda: kite([u("a", 1, 4, 120)]), 5.8),
+    ("taop-60", "taop", lambda: kite([u("a", 1, 4, 60)]), 8.0),
+    ("taop-120", "taop", lambda: kite([u("a", 1, 4, 120)]), 12.0),         # 1-3-2-4 = 2 + 4 + 6
+    # two UAVs: eq. 5 leaves 1-2-4 + 1-3-4 (1-2-3-4 shares a pair with both)
+    ("taop-two", "taop", lambda: kite([u("a", 1, 4, 60), u("b", 1, 4, 60)]), 12.0),
+    ("dp-two", "taop-dp", lambda: kite([u("a", 1, 4, 60), u("b", 1, 4, 60)]), 4.2 + 2.2),
+    ("otop-one", "otop-rv", lambda: kite([u("a", 1, 4, 60)]), 8.0 * F1),
+    # 1-2-3-4 + 1-2-4: {1,2} q = 1 -> 2; {2,3}, {3,4}, {2,4} q = 0.5 -> (4 + 2 + 6) * 0.5^0.8
+    ("otop-two", "otop-rv", lambda: kite([u("a", 1, 4, 60), u("b", 1, 4, 60)]), 2.0 + 12.0 * F1),
+    # both UAVs can only fly 1-2-3-4: repeatable visits make it q = 1 on three pairs
+    ("otop-forced", "otop-rv", lambda: kite([u("a", 1, 4, 40), u("b", 1, 4, 40)]), 8.0),
+    # closed tours 2 -> 2, budget 80: 2-3-4-2 arrivals 20, 30, 80: (4 - 0.8) + (2 - 0.6) + (6 - 4.8)
+    ("dp-tour", "taop-dp", lambda: kite([u("a", 2, 2, 80)]), 5.8),
+    ("taop-tour", "taop", lambda: kite([u("a", 2, 2, 80)]), 12.0),
+    ("otop-tour", "otop-rv", lambda: kite([u("a", 2, 2, 80)]), 12.0 * F1),
+    # budget 60: the only tours are out-and-back (2-1-2, 2-3-2: pair twice, eq. 5 forbids) -> stay
+    ("dp-stay", "taop-dp", lambda: kite([u("a", 2, 2, 60)]), 0.0),
+    ("otop-back", "otop-rv", lambda: kite([u("a", 2, 2, 60)]), 4.0),        # 2-3-2: W = 4, q = 1
+    # TOP, depot prize 1 counted once: budget 10 -> 1-3-1 (10): 1 + 7
+    ("top-10", "top", lambda: square(1, 10.0), 8.0),
+    ("top-14", "top", lambda: square(1, 14.0), 17.0),                       # 1-2-3-4-1 = 3+4+3+4
+    ("top-two-10", "top", lambda: square(2, 10.0), 13.0),                   # 1-3-1 + 1-4-1
+    ("top-two-12", "top", lambda: square(2, 12.0), 17.0),                   # 1-4-3-1 + 1-2-1
+]
+
+INFEASIBLE = [
+    ("budget", "taop-dp", lambda: kite([u("a", 1, 4, 30)])),               # shortest 1->4 is 40 s
+    ("budget-otop", "otop-rv", lambda: kite([u("a", 1, 4, 30)])),
+    # each UAV alone is fine, but both can only fly 1-2-3-4 and eq. 5 forbids sharing it
+    ("pair-conflict", "taop", lambda: kite([u("a", 1, 4, 40), u("b", 1, 4, 40)])),
+    ("pair-conflict-dp", "taop-dp", lambda: kite([u("a", 1, 4, 40), u("b", 1, 4, 40)])),
+    ("top", "top", lambda: square(1, 5.0).with_uavs([UAV("u0", 1, 3, 1.0, 4.0)])),   # 1 -> 3 is 5 > 4
+]
+
+
+@pytest.fixture(scope="module")
+def backend() -> EnumBackend:
+    return EnumBackend()
+
+
+@pytest.mark.parametrize(("formulation", "make", "optimum"), [c[1:] for c in CASES],
+                         ids=[c[0] for c in CASES])
+def test_hand_optimum(backend, formulation, make, optimum):
+    inst, form = make(), get_formulation(formulation)
+    res = backend.solve(inst, form)
+    assert res.termination is TerminationCondition.OPTIMAL, res.message
+    assert res.status is SolutionStatus.OPTIMAL
+    verdict = verify_plan(inst, form, res.plan, res.objective)
+    assert verdict.ok, verdict.violations
+    assert res.objective == pytest.approx(optimum, abs=1e-9)
+    assert res.bound == pytest.approx(optimum, abs=1e-9)
+    assert res.solver_objective == pytest.approx(res.objective, abs=1e-9)
+
+
+def test_stay_route_when_no_tour_is_allowed(backend):
+    inst = kite([u("a", 2, 2, 60)])
+    res = backend.solve(inst, get_formulation("taop-dp"))
+    assert res.plan == Plan((Route("a", (2,)),))
+
+
+def test_out_and_back_tour_for_otop_rv(backend):
+    inst = kite([u("a", 2, 2, 60)])
+    res = backend.solve(inst, get_formulation("otop-rv"))
+    assert res.plan.route("a").vertices == (2, 3, 2)     # W = 4 at q = 1 beats 2-1-2 (W = 2)
+    assert res.objective == pytest.approx(4.0)
+
+
+@pytest.mark.parametrize(("formulation", "make"), [c[1:] for c in INFEASIBLE], ids=[c[0] for c in INFEASIBLE])
+def test_infeasible(backend, formulation, make):
+    res = backend.solve(make(), get_formulation(formulation))
+    assert res.termination is TerminationCondition.INFEASIBLE
+    assert res.status is SolutionStatus.NO_SOLUTION
+    assert res.plan is None and res.objective is None
+    assert res.message
+
+
+def test_sioux_optima(backend):
+    """Sioux Falls, paper setting (values cross-checked with cpsat in test_cpsat.py)."""
+    inst = load_instance(SIOUX)
+    expected = {"taop-dp": 19.822474456, "taop": 56.0, "otop-rv": 38.379173680}
+    for name, value in expected.items():
+        form = get_formulation(name)
+        res = backend.solve(inst, form)
+        assert res.termination is TerminationCondition.OPTIMAL
+        assert verify_plan(inst, form, res.plan, res.objective).ok
+        assert res.objective == pytest.approx(value, abs=1e-8), name
+        assert res.wall_time < 10
+    ps = backend.paths(inst, get_formulation("taop-dp"), inst.uavs[0])
+    assert ps.enumerated == len(ps) == 1022
+
+
+def test_deterministic(backend):
+    inst = load_instance(SIOUX)
+    form = get_formulation("taop")
+    a, b = backend.solve(inst, form), backend.solve(inst, form)
+    assert a.plan == b.plan and a.objective == b.objective
+
+
+def test_refuses_above_max_paths():
+    class Small(EnumBackend):
+        MAX_PATHS = 10
+
+    res = Small().solve(load_instance(SIOUX), get_formulation("taop-dp"))
+    assert res.termination is TerminationCondition.ERROR
+    assert res.plan is None and "MAX_PATHS" in res.message and "cpsat" in res.message
+
+
+def test_time_limit_returns_incumbent_or_nothing():
+    # a path set of 3 identical-setting UAVs with a tiny clock interval: the limit is hit mid-search
+    class Ticking(EnumBackend):
+        _CLOCK_EVERY = 1
+
+    inst = load_instance(SIOUX)
+    inst = inst.with_uavs(list(inst.uavs) + [UAV("uav3", 6, 24, inst.uavs[0].speed, 1800.0)])
+    res = Ticking().solve(inst, get_formulation("taop"), SolveOptions(time_limit=0.05))
+    assert res.termination in (TerminationCondition.TIME_LIMIT, TerminationCondition.OPTIMAL)
+    if res.plan is not None:
+        assert verify_plan(inst, get_formulation("taop"), res.plan, res.objective).ok
+        assert res.bound >= res.objective - 1e-9
+
+
+def test_gap_option_prunes_within_gap(backend):
+    inst = load_instance(SIOUX)
+    res = backend.solve(inst, get_formulation("taop"), SolveOptions(gap=0.1))
+    assert res.termination is TerminationCondition.OPTIMAL
+    assert res.objective >= 56.0 / 1.1 - 1e-9
+    assert res.bound >= 56.0
+
+
+# -- random small instances against brute force --------------------------------------------------
+def random_instance(rng: random.Random, n: int, m: int, node_based: bool = False) -> Instance:
+    pts = {i: (rng.uniform(0, 100), rng.uniform(0, 100)) for i in range(1, n + 1)}
+    nodes = tuple(Node(i, x, y) for i, (x, y) in pts.items())
+    edges = []
+    for a, b in itertools.combinations(pts, 2):
+        if not node_based and rng.random() > 0.6:
+            continue
+        ln = round(math.dist(pts[a], pts[b]), 3)
+        if node_based or rng.random() < 0.85:
+            edges += [Edge(f"{a}-{b}", a, b, ln), Edge(f"{b}-{a}", b, a, ln)]
+        else:                                          # one-way street
+            edges.append(Edge(f"{a}-{b}", a, b, ln))
+    net = RoadNetwork(nodes, tuple(edges), crs="xy")
+    weights = tuple(0.0 if node_based else round(rng.uniform(0, 3), 2) for _ in edges)
+    uavs = []
+    for k in range(m):
+        s = rng.randint(1, n)
+        e = s if rng.random() < 0.3 else rng.randint(1, n)
+        uavs.append(UAV(f"u{k}", s, e, rng.uniform(1, 3), rng.uniform(60, 200)))
+    prizes = {i: float(rng.randint(0, 9)) for i in pts} if node_based else {}
+    return Instance("random", net, tuple(uavs), weights, decay=rng.uniform(30, 200), prizes=prizes)
+
+
+def brute_force(inst: Instance, form, max_combos: int = 3000) -> float | None | str:
+    """Max of ``evaluate`` over all combinations of simple routes that pass ``violations``
+    (``"skip"`` when there are more than ``max_combos`` combinations)."""
+    g = nx.DiGraph((e.tail, e.head) for e in inst.network.edges)
+    g.add_nodes_from(inst.network.node_ids)
+    per_uav = []
+    for uav in inst.uavs:
+        routes = []
+        if uav.start == uav.end:
+            routes.append((uav.start,))
+            for j in g.successors(uav.start):
+                routes += [(uav.start, *p) for p in nx.all_simple_paths(g, j, uav.start)]
+        else:
+            routes += [tuple(p) for p in nx.all_simple_paths(g, uav.start, uav.end)]
+        single = [r for r in routes
+                  if not form.violations(inst.with_uavs([uav]), Plan((Route(uav.id, r),)))]
+        per_uav.append([Route(uav.id, r) for r in single])
+    if math.prod(len(r) for r in per_uav) > max_combos:
+        return "skip"
+    best = None
+    for combo in itertools.product(*per_uav):
+        plan = Plan(tuple(combo))
+        if form.violations(inst, plan):
+            continue
+        v = form.evaluate(inst, plan)
+        best = v if best is None else max(best, v)
+    return best
+
+
+@pytest.mark.parametrize("formulation", ["taop-dp", "taop", "otop-rv", "top"])
+def test_random_against_brute_force(backend, formulation):
+    rng = random.Random(f"enum-{formulation}")
+    form = get_formulation(formulation)
+    checked = 0
+    while checked < 25:
+        inst = random_instance(rng, n=rng.randint(4, 6), m=rng.randint(1, 3), node_based=formulation == "top")
+        expected = brute_force(inst, form)
+        if expected == "skip":
+            continue
+        checked += 1
+        res = backend.solve(inst, form)
+        if expected is None:
+            assert res.termination is TerminationCondition.INFEASIBLE and res.plan is None
+            continue
+        assert res.termination is TerminationCondition.OPTIMAL, res.message
+        assert verify_plan(inst, form, res.plan, res.objective).ok
+        assert res.objective == pytest.approx(expected, abs=1e-9)
