@@ -125,3 +125,16 @@ def test_infeasible_is_reported_not_raised(backend, formulation, make):
     assert res.termination is TerminationCondition.INFEASIBLE
     assert res.status is SolutionStatus.NO_SOLUTION
     assert res.plan is None and res.objective is None
+
+
+@pytest.mark.parametrize("order", [("highspy", "ortools.sat.python.cp_model"),
+                                   ("ortools.sat.python.cp_model", "highspy")])
+def test_highs_and_ortools_load_in_one_process(order):
+    """highspy and ortools each ship a libhighs.so.1; with mismatched versions whichever loads second
+    fails with an undefined symbol. pyproject pins highspy to the HiGHS that ortools bundles."""
+    import subprocess
+    import sys
+
+    code = "; ".join(f"import {m}" for m in order)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-500:]

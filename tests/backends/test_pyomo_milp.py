@@ -7,6 +7,7 @@ Tiny instance (speed 1 m/s, lengths = times): a square 0-1-2-3 with the chord 1-
 
 from __future__ import annotations
 
+import importlib.metadata
 from pathlib import Path
 
 import pytest
@@ -36,7 +37,7 @@ def square(budget: float = 100.0, start: int = 0, end: int = 2) -> Instance:
 def test_registry_and_metadata():
     b = get_backend("highs")
     assert isinstance(b, HighsBackend) and b.name == "highs" and b.available()
-    assert b.version() == "1.15.1"
+    assert b.version() == importlib.metadata.version("highspy")
     assert b.formulations == {"taop-dp", "taop", "otop-rv", "top"}
     p = get_backend("pyomo:appsi_highs")
     assert isinstance(p, PyomoBackend) and p.name == "pyomo:appsi_highs" and p.available()
