@@ -118,6 +118,7 @@ class Result:
     log: str = ""
     message: str = ""
     instance: str = ""
+    info: dict[str, Any] = field(default_factory=dict)
 
     @property
     def gap(self) -> float | None:
@@ -134,7 +135,7 @@ class Result:
             "objective": self.objective, "bound": _finite(self.bound), "gap": self.gap,
             "solver_objective": self.solver_objective, "wall_time": self.wall_time,
             "solver_name": self.solver_name, "solver_version": self.solver_version,
-            "seed": self.seed, "message": self.message,
+            "seed": self.seed, "message": self.message, "info": self.info,
             "plan": self.plan.to_dict() if self.plan else None,
             "routes": [asdict(r) for r in self.routes],
             "log": self.log,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from taopdp.errors import UnsupportedError
@@ -30,6 +30,7 @@ class RawSolution:
     solver_objective: float | None = None  # the solver's own objective value, for cross-checks
     log: str = ""
     message: str = ""
+    info: dict = field(default_factory=dict)   # backend-specific facts (e.g. cpsat's error bound)
 
 
 class Backend(ABC):
@@ -83,4 +84,4 @@ class Backend(ABC):
             status=status, plan=raw.plan, objective=objective, bound=bound, wall_time=wall,
             solver_name=self.name, solver_version=self.version(), seed=options.seed, routes=routes,
             solver_objective=raw.solver_objective, log=raw.log, message=raw.message,
-            instance=instance.name)
+            instance=instance.name, info=dict(raw.info))

@@ -196,7 +196,8 @@ class CpSatBackend(Backend):
         plan = Plan(tuple(self._route(solver, instance, um) for um in uav_models))
         term = TerminationCondition.OPTIMAL if status == cp_model.OPTIMAL else TerminationCondition.TIME_LIMIT
         return RawSolution(term, plan, bound=bound, solver_objective=solver.objective_value * scale, log=log,
-                           message=f"cpsat: model error bound E = {err:.3g} (see taopdp.backends.cpsat)")
+                           message=f"cpsat: model error bound E = {err:.3g} (see taopdp.backends.cpsat)",
+                           info={"error_bound": err})
 
     # ------------------------------------------------------------------------------------------
     def _circuit(self, model, instance: Instance, u: UAV, need_time: bool, z_terms: list):

@@ -138,3 +138,47 @@ def test_highs_and_ortools_load_in_one_process(order):
     code = "; ".join(f"import {m}" for m in order)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr[-500:]
+
+
+SIOUX = __import__("pathlib").Path(__file__).resolve().parents[2] / "instances" / "sioux.json"
+
+
+def _sioux_agreement(formulation, others):
+    from taopdp.instance import load_instance
+
+    inst, form = load_instance(SIOUX), get_formulation(formulation)
+    ref = get_backend("enum").solve(inst, form, SolveOptions(threads=1))
+    assert ref.termination is TerminationCondition.OPTIMAL
+    for name, variant in others:
+        res = get_backend(name).solve(inst, form, SolveOptions(threads=1, model_variant=variant, seed=0))
+        assert verify_plan(inst, form, res.plan, res.objective).ok
+        if name == "greedy":
+            assert res.objective <= ref.objective + 1e-9
+            continue
+        assert res.termination is TerminationCondition.OPTIMAL, (name, variant, res.message)
+        # CP-SAT is optimal within 2 E of its integer time/weight resolution (see its docstring)
+        tol = 2 * res.info["error_bound"] if name == "cpsat" else 1e-6
+        assert res.objective == pytest.approx(ref.objective, abs=tol), (name, variant)
+        assert res.bound >= ref.objective - tol and ref.bound >= res.objective - 1e-6
+
+
+@pytest.mark.parametrize("formulation", ["taop-dp", "taop", "otop-rv"])
+def test_sioux_exact_backends_agree(formulation):
+    """enum, cpsat and the strengthened reference MILP find the same Sioux Falls optimum."""
+    _sioux_agreement(formulation, [("cpsat", "as-written"), ("highs", "strengthened"), ("greedy", "as-written")])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("formulation", ["taop-dp", "taop"])
+def test_sioux_as_written_milp_agrees(formulation):
+    """The paper's MILP exactly as written (minutes with HiGHS) reaches the same optimum."""
+    _sioux_agreement(formulation, [("highs", "as-written")])
+
+
+def test_greedy_within_one_percent_on_sioux_taop_dp():
+    from taopdp.instance import load_instance
+
+    inst, form = load_instance(SIOUX), get_formulation("taop-dp")
+    opt = get_backend("enum").solve(inst, form).objective
+    for seed in range(3):
+        assert get_backend("greedy").solve(inst, form, SolveOptions(seed=seed)).objective >= 0.99 * opt

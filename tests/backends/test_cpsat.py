@@ -96,7 +96,7 @@ def backend() -> CpSatBackend:
 
 def error_bound(res) -> float:
     """The model error bound E that cpsat reports in its message."""
-    return float(res.message.split("E = ")[1].split()[0])
+    return res.info["error_bound"]
 
 
 @pytest.mark.parametrize(("formulation", "make", "optimum"), [c[1:] for c in CASES],
