@@ -6,6 +6,8 @@ CLI starts fast. User errors are :class:`~taopdp.errors.TaopdpError` (one-line m
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -156,6 +158,7 @@ def run_cmd(
     ] = "paper",
     time_limit: Annotated[float | None, typer.Option(help="per-flight solver time limit, s")] = None,
     threads: Annotated[int, typer.Option(help="solver threads")] = 1,
+    decay: Annotated[float | None, typer.Option(help="override the instance's decay constant c, s")] = None,
     fixed_sensors: Annotated[str, typer.Option(help="comma-separated edge ids with fixed sensors")] = "",
     plots: Annotated[bool, typer.Option(help="write the routes and MAE PNGs")] = True,
     fresh: Annotated[bool, typer.Option(help="ignore (overwrite) an existing checkpoint")] = False,
@@ -182,6 +185,10 @@ def run_cmd(
         inst = load_instance(instance)
     flights = 20 if flights is None else flights
     start = 0.0 if start is None else start
+    if decay is not None:
+        if not (decay > 0 and math.isfinite(decay)):
+            raise MonitoringCliError(f"--decay must be > 0 seconds, got {decay!r}")
+        inst = dataclasses.replace(inst, decay=decay)
     gt = _load_dataset(dataset, inst)
     paths = output_paths(output)
     ckpt = paths["checkpoint"]
