@@ -1,0 +1,62 @@
+"""``taopdp mfd``: the MFD study (thin wrapper over :func:`taopdp.analysis.mfd.run_mfd_study`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+DEFAULT_DATASET = "instances/groundtruth/sioux-daily-24h.npz"
+DEFAULT_INSTANCE = Path("instances/sioux-gv.json")
+PAPER_POLICIES = "ours,linear,noinfo,otop-rv,otop-rv@100"
+
+
+def mfd_cmd(
+    dataset: Annotated[str, typer.Option(help="ground truth (.npz; paper: the 24-h changing-demand "
+                                              "dataset) or synthetic[:SEED[:N]]")] = DEFAULT_DATASET,
+    instance: Annotated[Path, typer.Option(help="instance JSON with GV schedules")] = DEFAULT_INSTANCE,
+    policies: Annotated[str, typer.Option(help="comma list, NAME or NAME@COVERAGE% "
+                                               "(default: the paper's five)")] = PAPER_POLICIES,
+    flights: Annotated[int, typer.Option(help="GV legs (paper: 48 = 24 h)")] = 48,
+    start: Annotated[float, typer.Option(help="run start, minutes since the dataset's first interval")] = 0.0,
+    skip_hours: Annotated[float, typer.Option(help="hours left out at the start (paper: 2)")] = 2.0,
+    seed: Annotated[int, typer.Option(help="seed (coverage subset, backend)")] = 0,
+    backend: Annotated[str, typer.Option("--backend", "-b", help="enum, cpsat, highs, greedy")] = "enum",
+    output: Annotated[Path, typer.Option("--output", "-o", help="output directory")] = Path("results/mfd"),
+    figures: Annotated[bool, typer.Option(help="write the PNG figures")] = True,
+    quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+) -> None:
+    """MFD analysis: ground truth vs. each policy's reconstruction (plots, hysteresis, RMSEs).
+
+    Network-average flow, density and speed per interval; unobserved edges: latest observation, else 0.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from taopdp.analysis.mfd import MFDError, parse_runs, run_mfd_study
+    from taopdp.analysis.mfd_report import write_mfd_outputs
+    from taopdp.experiments.spec import load_dataset_spec
+    from taopdp.instance import load_instance
+
+    if flights < 1:
+        raise MFDError(f"--flights must be >= 1, got {flights}")
+    runs = parse_runs(policies)
+    inst = load_instance(instance)
+    gt = load_dataset_spec(dataset, inst)
+    console = Console(stderr=True)
+    with Progress(TextColumn("[bold]runs"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.description}"), TimeElapsedColumn(), console=console,
+                  disable=quiet or not console.is_terminal) as bar:
+        task = bar.add_task("", total=len(runs))
+        study, _ = run_mfd_study(inst, gt, runs, flights=flights, start=60.0 * start, seed=seed,
+                                 backend=backend, skip_hours=skip_hours,
+                                 on_run=lambda lab, k, n: bar.update(task, completed=k, description=lab))
+    paths = write_mfd_outputs(study, output, figures=figures)
+    typer.echo(paths["errors_md"].read_text())
+    typer.echo(f"written to {output}: " + ", ".join(sorted(p.name for p in paths.values())))
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``mfd`` to the main ``taopdp`` app."""
+    app.command("mfd")(mfd_cmd)

@@ -1,0 +1,137 @@
+"""``taopdp experiment``: a thin wrapper over :func:`taopdp.experiments.run_experiment`.
+
+The lead's main CLI calls :func:`register`. Imports are lazy so that ``taopdp --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def experiment_cmd(
+    spec: Annotated[Path | None, typer.Argument(help="grid spec (TOML), e.g. experiments/static.toml")] = (
+        None),
+    instance: Annotated[Path | None, typer.Option(help="instance JSON with GV schedules")] = None,
+    dataset: Annotated[str | None, typer.Option(help="ground truth (.npz) or synthetic[:SEED[:N]]")] = None,
+    name: Annotated[str | None, typer.Option(help="grid name (default output: results/NAME)")] = None,
+    flights: Annotated[int | None, typer.Option(help="GV legs per run (paper: 20)")] = None,
+    scenarios: Annotated[int | None, typer.Option(help="number of scenarios")] = None,
+    spacing: Annotated[float | None, typer.Option(help="minutes between scenario starts")] = None,
+    first: Annotated[float | None, typer.Option(help="start of the first scenario, minutes")] = None,
+    policies: Annotated[str | None, typer.Option(help="comma list: ours,linear,noinfo,otop-rv")] = None,
+    coverages: Annotated[str | None, typer.Option(help="comma list of percentages: 0,25,50,75,100")] = None,
+    seeds: Annotated[str | None, typer.Option(help="comma list of seeds")] = None,
+    backends: Annotated[str | None, typer.Option(help="comma list of backends (enum, cpsat, …)")] = None,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="output directory")] = None,
+    cache: Annotated[Path | None, typer.Option(help="run cache directory (default OUTPUT/cache)")] = None,
+    fresh: Annotated[bool, typer.Option(help="delete the cache first (repeat every run)")] = False,
+    scheduler: Annotated[str | None, typer.Option(help="address of a running Dask scheduler")] = None,
+    workers: Annotated[int | None, typer.Option(help="LocalCluster workers (default: cores)")] = None,
+    serial: Annotated[bool, typer.Option(help="no Dask: run here one after the other")] = False,
+    figures: Annotated[bool, typer.Option(help="write the PNG figures")] = True,
+    dry_run: Annotated[bool, typer.Option(help="print the grid and how many runs are cached")] = False,
+    quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+) -> None:
+    """Run an experiment grid (scenarios × policies × coverages × seeds × backends) on Dask.
+
+    Finished runs are cached under their input hash: re-running resumes an interrupted grid.
+
+    Flags override the spec file; without SPEC give --instance, --dataset, --scenarios, --spacing.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from taopdp.experiments.runner import default_output, run_experiment
+    from taopdp.experiments.spec import (
+        GridSpec,
+        SpecError,
+        load_spec,
+        parse_ints,
+        parse_list,
+        parse_percentages,
+        scenario_starts,
+    )
+
+    if workers is not None and workers < 1:
+        raise SpecError(f"--workers must be >= 1, got {workers}")
+    if serial and (scheduler or workers):
+        raise SpecError("--serial runs without Dask: drop --scheduler / --workers")
+    if spec is not None:
+        grid = load_spec(spec)
+        sc = None
+        if scenarios is not None or spacing is not None or first is not None:
+            old = grid.scenarios
+            step = (old[1].start - old[0].start) if len(old) > 1 else 0.0
+            sc = scenario_starts(scenarios if scenarios is not None else len(old),
+                                 60.0 * spacing if spacing is not None else step,
+                                 60.0 * first if first is not None else old[0].start)
+    else:
+        if instance is None or dataset is None or scenarios is None:
+            raise SpecError("without a SPEC file give --instance, --dataset and --scenarios (and --spacing)")
+        sc = scenario_starts(scenarios, 60.0 * (spacing or 0.0), 60.0 * (first or 0.0))
+        grid = GridSpec(name=name or "grid", instance=str(instance), dataset=dataset, scenarios=sc)
+    grid = grid.with_overrides(
+        name=name,
+        instance=str(instance) if instance is not None else None,
+        dataset=dataset,
+        scenarios=sc,
+        flights=flights,
+        policies=parse_list(policies, "policies") if policies else None,
+        coverages=parse_percentages(coverages) if coverages else None,
+        seeds=parse_ints(seeds, "seeds") if seeds else None,
+        backends=parse_list(backends, "backends") if backends else None,
+    )
+    if grid.paper and len(next(iter(grid.paper.values()))) != len(grid.coverages):
+        grid = grid.with_overrides(paper={})  # coverages changed by a flag: the reference no longer fits
+    out = output or default_output(grid)
+    console = Console(stderr=True)
+    typer.echo(f"grid {grid.name!r}: {len(grid.scenarios)} scenarios × {len(grid.policies)} policies × "
+               f"{len(grid.coverages)} coverages × {len(grid.seeds)} seeds × {len(grid.backends)} backends "
+               f"= {grid.n_runs} runs of {grid.flights} flights")
+    if dry_run:
+        from taopdp.experiments.grid import ResultCache, plan_runs
+        from taopdp.experiments.spec import load_dataset_spec
+        from taopdp.instance import load_instance
+
+        inst = load_instance(grid.instance)
+        keys = plan_runs(grid.runs(), inst, load_dataset_spec(grid.dataset, inst))
+        c = ResultCache(cache or Path(out) / "cache")
+        typer.echo(f"{sum(k in c for k in keys)} of {len(keys)} runs cached in {c.directory}")
+        return
+    with Progress(TextColumn("[bold]runs"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.description}"), TimeElapsedColumn(), console=console,
+                  disable=quiet or not console.is_terminal) as bar:
+        task = bar.add_task("", total=grid.n_runs)
+
+        def on_start(total, cached):
+            bar.update(task, total=total, completed=cached, description=f"{cached} cached")
+
+        def on_result(row, done, total):
+            r = row["run"]
+            bar.update(task, completed=done, description=f"{r['scenario']} {r['policy']} "
+                       f"{100 * r['coverage']:g}%: MAE {row['mae']:.3f}")
+
+        result, paths = run_experiment(grid, out, cache_dir=cache, fresh=fresh, scheduler=scheduler,
+                                       workers=workers, serial=serial, figures=figures, on_start=on_start,
+                                       on_result=on_result)
+    rate = f", {result.runs_per_minute:.1f} runs/min" if result.executed else ""
+    typer.echo(f"{len(result.rows)} of {len(result.runs)} runs finished ({result.executed} executed, "
+               f"{result.cached} from the cache) in {result.wall_time:.1f} s on {result.workers} "
+               f"worker(s){rate}")
+    if "table_md" in paths:
+        typer.echo(paths["table_md"].read_text())
+    typer.echo(f"written to {out}: " + ", ".join(sorted(p.name for p in paths.values())))
+    if result.failures:
+        for run, msg in result.failures[:10]:
+            typer.echo(f"FAILED {run.scenario} {run.policy} {100 * run.coverage:g}% seed {run.seed} "
+                       f"{run.backend}: {msg}", err=True)
+        typer.echo(f"{len(result.failures)} run(s) failed", err=True)
+        raise typer.Exit(1)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``experiment`` to the main ``taopdp`` app."""
+    app.command("experiment")(experiment_cmd)
