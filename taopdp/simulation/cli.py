@@ -1,0 +1,143 @@
+"""``taopdp simulate ...``: build the SUMO network, run the recording simulation (thin wrappers)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from taopdp.errors import TaopdpError
+
+app = typer.Typer(help="SUMO ground truth: network build and recording runs.", no_args_is_help=True)
+
+
+def _echo(msg: str) -> None:
+    typer.echo(msg, err=True)
+
+
+@app.command("build-network")
+def build_network_cmd(
+    instance: Path = typer.Argument(..., help="Instance JSON file."),
+    output: Path = typer.Option(Path("sumo-net"), "--output", "-o", help="Output directory."),
+    trips: Path | None = typer.Option(None, "--trips", help="TNTP OD matrix for the signal splits "
+                                      "(default: Sioux Falls)."),
+    speed: float = typer.Option(50 / 3.6, "--speed", help="Speed limit on every edge, m/s."),
+) -> None:
+    """Build the SUMO network (netconvert) with split-phase fixed-time signals."""
+    from taopdp.instance import load_instance
+    from taopdp.simulation.network import build_network
+
+    net = build_network(load_instance(instance), output, od_file=trips, speed=speed, reuse=False)
+    typer.echo(f"{net.net_file}  ({len(net.edge_map)} edges, {len(net.manifest['signals'])} signals; "
+               f"mapping {net.directory / 'edge_map.json'})")
+
+
+@app.command("run")
+def run_cmd(
+    instance: Path = typer.Argument(..., help="Instance JSON file."),
+    hours: float = typer.Option(..., "--hours", help="Recorded hours (after the warm-up)."),
+    demand: str = typer.Option("static", "--demand", help="static | daily"),
+    seed: int = typer.Option(1, "--seed"),
+    output: Path = typer.Option(..., "--output", "-o", help="Dataset file (.npz)."),
+    scale: float = typer.Option(0.02, "--scale", help="Share of the TNTP OD matrix per hour."),
+    warmup_hours: float = typer.Option(2.0, "--warmup-hours"),
+    resume: bool = typer.Option(False, "--resume", help="Continue from the last checkpoint in the work dir."),
+    dua_iterations: int = typer.Option(8, "--dua-iterations", help="duaIterate iterations (0 = free-flow "
+                                       "shortest paths)."),
+    dua_window_hours: float = typer.Option(2.0, "--dua-window-hours"),
+    checkpoint_hours: float = typer.Option(10.0, "--checkpoint-hours", help="Save SUMO state every N "
+                                           "simulated hours."),
+    rerouting_period: float = typer.Option(300.0, "--rerouting-period"),
+    speed: float = typer.Option(50 / 3.6, "--speed"),
+    trips: str | None = typer.Option(None, "--od-file", help="TNTP OD matrix (default: Sioux Falls)."),
+    profile: str | None = typer.Option(None, "--profile-file", help="Daily profile CSV (hour,factor)."),
+    workdir: str | None = typer.Option(None, "--workdir", help="Work directory (default OUTPUT.work)."),
+    fail_on_jam: bool = typer.Option(False, "--fail-on-jam", help="Exit with an error if the network jams."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+) -> None:
+    """Simulate through libsumo and record per-edge 10-minute flow, density and speed."""
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from taopdp.simulation.runner import JamWarning, RunConfig, run_simulation
+
+    cfg = RunConfig(instance=str(instance), hours=hours, demand=demand, seed=seed, output=str(output),
+                    scale=scale, warmup_hours=warmup_hours, dua_iterations=dua_iterations,
+                    dua_window_hours=dua_window_hours, checkpoint_hours=checkpoint_hours,
+                    rerouting_period=rerouting_period, speed=speed, od_file=trips, profile_file=profile,
+                    workdir=workdir)
+    console = Console(stderr=True)
+    show = not quiet and console.is_terminal
+    with Progress(TextColumn("[bold]simulating"), BarColumn(), TextColumn("{task.description}"),
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=console, disable=not show) as bar:
+        task = bar.add_task("", total=cfg.end)
+
+        def progress(t, end, rec):
+            bar.update(task, completed=t,
+                       description=f"{t / 3600:6.2f}/{end / 3600:g} h  run {rec['running']} "
+                       f"wait {rec['waiting']} tp {rec['teleports']}")
+
+        def report(msg):
+            (bar.console.print if show else _echo)(msg)
+
+        gt = run_simulation(cfg, resume=resume, progress=progress, report=report)
+    s = gt.metadata["stats"]
+    typer.echo(f"{output}: {gt.n_edges} edges x {gt.n_intervals} intervals; "
+               f"inserted {s['vehicles_inserted']}, "
+               f"teleports {s['teleports']}, running {s['running_min_max'][0]}-{s['running_min_max'][1]}, "
+               f"max waiting {s['waiting_max']}; wall {gt.metadata['wall_time_s']:.0f} s")
+    for w in gt.metadata["warnings"]:
+        _echo(f"warning: {w}")
+    if fail_on_jam and gt.metadata["jammed"]:
+        raise JamWarning("; ".join(gt.metadata["warnings"]))
+
+
+@app.command("info")
+def info_cmd(dataset: Path = typer.Argument(..., help="Ground-truth dataset (.npz)."),
+             instance: Path | None = typer.Option(None, "--instance",
+                                                  help="Check edges against this instance.")) -> None:
+    """Print a dataset's provenance and headline numbers (JSON)."""
+    import json
+
+    from taopdp.instance import load_instance
+    from taopdp.simulation.dataset import load_ground_truth, summary
+
+    gt = load_ground_truth(dataset, load_instance(instance) if instance else None)
+    typer.echo(json.dumps(summary(gt), indent=1))
+
+
+@app.command("provenance")
+def provenance_cmd(datasets: list[Path] = typer.Argument(..., help="Datasets (.npz)."),
+                   output: Path = typer.Option(..., "--output", "-o", help="JSON file to write.")) -> None:
+    """Write the provenance file of shipped datasets (command, seed, versions, wall time, stats)."""
+    import json
+
+    from taopdp.instance import atomic_write_text
+    from taopdp.simulation.dataset import load_ground_truth, summary
+
+    entries = {p.name: summary(load_ground_truth(p)) for p in sorted(datasets)}
+    atomic_write_text(output, json.dumps(entries, indent=1) + "\n")
+    typer.echo(f"{output}: {len(entries)} datasets")
+
+
+def main() -> None:
+    """Entry point for ``python -m taopdp.simulation.cli``: TaopdpError → one line, exit 2."""
+    try:
+        app(standalone_mode=False)
+    except TaopdpError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except Exception as exc:  # click usage errors in non-standalone mode
+        import click
+
+        if isinstance(exc, click.exceptions.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        if isinstance(exc, click.exceptions.Abort):
+            sys.exit(1)
+        raise
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,219 @@
+"""SUMO network from an instance's road network (netconvert, plain XML).
+
+One SUMO edge per directed instance edge, with the same id (recorded in ``edge_map.json``), the
+instance's length (metres) and lane count (from TNTP capacity, :func:`taopdp.builders.lanes_from_capacity`),
+and a uniform speed limit. Node coordinates are projected to metres (local equirectangular
+projection about the network's centroid; the edge lengths are set explicitly, so the projection only
+shapes the drawing). Every vertex is a fixed-time signalised intersection with *split phasing*
+(``--tls.layout incoming``: each approach gets its own green phase followed by a yellow), cycle 100 s,
+green time split in proportion to each approach's average demand. The approach demand is the link
+flow of a static user equilibrium of the OD matrix on this network (:func:`static_assignment`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from taopdp.instance import Instance, atomic_write_text
+from taopdp.simulation.dataset import network_hash
+from taopdp.simulation.demand import DEFAULT_SPEED, load_od, static_assignment
+from taopdp.simulation.sumo_env import SimulationError, binary, run_checked
+
+CYCLE = 100.0
+YELLOW = 3.0
+MIN_GREEN = 5.0
+BUILD_VERSION = 2
+
+
+@dataclass(frozen=True)
+class SumoNetwork:
+    """Files of a built SUMO network (all in ``directory``)."""
+
+    directory: Path
+    net_file: Path
+    taz_file: Path
+    edge_map: dict[str, str]        # instance edge id -> SUMO edge id
+    manifest: dict
+
+    @property
+    def key(self) -> str:
+        return self.manifest["build_key"]
+
+
+def _project(instance: Instance) -> dict[int, tuple[float, float]]:
+    net = instance.network
+    if net.crs == "xy":
+        return {n.id: (n.x, n.y) for n in net.nodes}
+    r = 6_371_000.0
+    lon0 = sum(n.x for n in net.nodes) / len(net.nodes)
+    lat0 = sum(n.y for n in net.nodes) / len(net.nodes)
+    c = math.cos(math.radians(lat0))
+    return {n.id: (r * math.radians(n.x - lon0) * c, r * math.radians(n.y - lat0)) for n in net.nodes}
+
+
+def _split_durations(demands: list[float], cycle: float, yellow: float, min_green: float,
+                     fixed: float | None = None) -> list[int]:
+    """Integer green times (s) proportional to ``demands`` with ``sum + fixed == cycle``, where
+    ``fixed`` (default ``n·yellow``) is the time of the yellow and all-red phases."""
+    n = len(demands)
+    total = cycle - (n * yellow if fixed is None else fixed)
+    if total < n * min_green:
+        raise SimulationError(f"cycle {cycle} s too short for {n} phases with {yellow} s yellow and "
+                              f"{min_green} s minimum green")
+    s = sum(demands)
+    shares = [d / s for d in demands] if s > 0 else [1.0 / n] * n
+    spare = total - n * min_green
+    raw = [min_green + spare * sh for sh in shares]
+    greens = [math.floor(x) for x in raw]
+    # largest remainder so the cycle is exactly `cycle` seconds
+    order = sorted(range(n), key=lambda i: raw[i] - greens[i], reverse=True)
+    for i in order[: int(round(total)) - sum(greens)]:
+        greens[i] += 1
+    return greens
+
+
+def build_key(instance: Instance, od_file: str | None, speed: float, cycle: float) -> str:
+    payload = json.dumps({"network": network_hash(instance.network), "od": str(od_file), "speed": speed,
+                          "cycle": cycle, "version": BUILD_VERSION}, sort_keys=True)
+    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+
+def build_network(instance: Instance, directory: str | Path, *, od_file: str | Path | None = None,
+                  speed: float = DEFAULT_SPEED, cycle: float = CYCLE, yellow: float = YELLOW,
+                  min_green: float = MIN_GREEN, reuse: bool = True) -> SumoNetwork:
+    """Build (or reuse, if already built with the same inputs) the SUMO network in ``directory``.
+
+    Parameters
+    ----------
+    instance
+        The instance whose road network is converted.
+    directory
+        Output directory: ``net.net.xml``, ``taz.xml``, ``edge_map.json``, ``network.json``, plain
+        XML inputs and the netconvert logs.
+    od_file
+        TNTP OD matrix used to weight the signal splits (default: Sioux Falls).
+    speed
+        Speed limit on every edge (m/s).
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    net = instance.network
+    key = build_key(instance, None if od_file is None else str(od_file), speed, cycle)
+    manifest_path = directory / "network.json"
+    if reuse and manifest_path.is_file():
+        try:
+            manifest = json.loads(manifest_path.read_text())
+            if manifest.get("build_key") == key and (directory / manifest["net_file"]).is_file():
+                return _from_manifest(directory, manifest)
+        except (json.JSONDecodeError, KeyError, OSError):
+            pass
+
+    od = load_od(od_file, net)
+    xy = _project(instance)
+    nodes = ["<nodes>"]
+    for n in net.nodes:
+        x, y = xy[n.id]
+        nodes.append(f'    <node id="{n.id}" x="{x:.2f}" y="{y:.2f}" type="traffic_light"/>')
+    nodes.append("</nodes>")
+    edges = ["<edges>"]
+    edge_map = {}
+    for e in net.edges:
+        sid = e.id if not e.id.startswith(":") else f"e{e.id}"
+        edge_map[e.id] = sid
+        edges.append(f'    <edge id={quoteattr(sid)} from="{e.tail}" to="{e.head}" numLanes="{e.lanes}" '
+                     f'speed="{speed:.4f}" length="{max(e.length, 0.1):.2f}" priority="1"/>')
+    edges.append("</edges>")
+    (directory / "plain.nod.xml").write_text("\n".join(nodes) + "\n")
+    (directory / "plain.edg.xml").write_text("\n".join(edges) + "\n")
+    raw_net = directory / "raw.net.xml"
+    run_checked([binary("netconvert"), "--node-files", "plain.nod.xml", "--edge-files", "plain.edg.xml",
+                 "--output-file", raw_net.name, "--no-turnarounds", "--offset.disable-normalization",
+                 "--tls.default-type", "static", "--tls.layout", "incoming",
+                 "--tls.cycle.time", str(int(cycle)), "--tls.yellow.time", str(int(yellow)),
+                 "--no-warnings"],
+                cwd=directory, what="netconvert", log=directory / "netconvert.log")
+
+    # Split phasing with green proportional to the approach demand.
+    flows = static_assignment(net, od, speed=speed)
+    flow_by_sumo = {edge_map[e.id]: float(f) for e, f in zip(net.edges, flows, strict=False)}
+    tree = ET.parse(raw_net)
+    root = tree.getroot()
+    link_from: dict[str, dict[int, str]] = {}
+    for c in root.iter("connection"):
+        if c.get("tl") is not None:
+            link_from.setdefault(c.get("tl"), {})[int(c.get("linkIndex"))] = c.get("from")
+    signals: dict[str, list[dict]] = {}
+    tll = ["<additional>"]
+    for tl in root.iter("tlLogic"):
+        tid = tl.get("id")
+        phases = list(tl.iter("phase"))
+        greens = [(i, p) for i, p in enumerate(phases) if "G" in p.get("state") or "g" in p.get("state")]
+        approaches = []
+        for _, p in greens:
+            src = {link_from[tid][k] for k, ch in enumerate(p.get("state")) if ch in "Gg"}
+            approaches.append(sorted(src))
+        demand = [sum(flow_by_sumo.get(s, 0.0) for s in a) for a in approaches]
+        # yellow after each green, plus the short all-red clearance phases netconvert adds at some
+        # (large) junctions: the greens get the rest of the 100-s cycle
+        fixed = sum(yellow if "y" in p.get("state") else float(p.get("duration")) for p in phases
+                    if not ("G" in p.get("state") or "g" in p.get("state")))
+        durations = _split_durations(demand, cycle, yellow, min_green, fixed)
+        tll.append(f'    <tlLogic id="{tid}" type="static" programID="0" offset="0">')
+        plan = []
+        gi = 0
+        for p in phases:
+            st = p.get("state")
+            if "G" in st or "g" in st:
+                dur = durations[gi]
+                plan.append({"approach": approaches[gi], "green": dur, "demand": round(demand[gi], 1)})
+                gi += 1
+            elif "y" in st:
+                dur = yellow
+            else:
+                dur = float(p.get("duration"))
+            tll.append(f'        <phase duration="{dur:g}" state="{st}"/>')
+        tll.append("    </tlLogic>")
+        signals[tid] = plan
+    tll.append("</additional>")
+    (directory / "signals.tll.xml").write_text("\n".join(tll) + "\n")
+    run_checked([binary("netconvert"), "--sumo-net-file", raw_net.name, "--tllogic-files", "signals.tll.xml",
+                 "--output-file", "net.net.xml", "--offset.disable-normalization", "--no-warnings"],
+                cwd=directory, what="netconvert (signal plans)", log=directory / "netconvert-tls.log")
+    raw_net.unlink(missing_ok=True)
+
+    # One TAZ per vertex: its outgoing edges are sources, its incoming edges sinks.
+    taz = ["<additional>"]
+    for n in net.nodes:
+        outs = " ".join(edge_map[net.edges[k].id] for k in net.out_edges[n.id])
+        ins = " ".join(edge_map[net.edges[k].id] for k in net.in_edges[n.id])
+        taz.append(f'    <taz id="{n.id}">')
+        for s in outs.split():
+            taz.append(f'        <tazSource id="{s}" weight="1"/>')
+        for s in ins.split():
+            taz.append(f'        <tazSink id="{s}" weight="1"/>')
+        taz.append("    </taz>")
+    taz.append("</additional>")
+    (directory / "taz.xml").write_text("\n".join(taz) + "\n")
+    atomic_write_text(directory / "edge_map.json", json.dumps(edge_map, indent=1) + "\n")
+
+    manifest = {"build_key": key, "network_hash": network_hash(net), "instance": instance.name,
+                "net_file": "net.net.xml", "taz_file": "taz.xml", "edge_map": "edge_map.json",
+                "speed": speed, "cycle": cycle, "yellow": yellow, "min_green": min_green,
+                "od_file": str(od_file) if od_file else "SiouxFalls_trips.tntp (default)",
+                "signal_split": "green ∝ static-UE approach flow (MSA, BPR), yellow 3 s, min green 5 s, "
+                                "netconvert's all-red clearance kept; cycle exactly 100 s",
+                "signals": signals}
+    atomic_write_text(manifest_path, json.dumps(manifest, indent=1) + "\n")
+    return _from_manifest(directory, manifest)
+
+
+def _from_manifest(directory: Path, manifest: dict) -> SumoNetwork:
+    edge_map = json.loads((directory / manifest["edge_map"]).read_text())
+    return SumoNetwork(directory, directory / manifest["net_file"], directory / manifest["taz_file"],
+                       edge_map, manifest)
