@@ -20,7 +20,7 @@ from taopdp.instance import UAV, load_instance
 from taopdp.plan import SolveOptions
 
 INSTANCES = Path(__file__).resolve().parent.parent / "instances"
-TIME_LIMIT = 120.0
+TIME_LIMIT = 60.0
 BACKENDS = [("enum", "as-written"), ("cpsat", "as-written"), ("greedy", "as-written"), ("highs", "strengthened")]
 #: extra UAVs for Sioux Falls, following the paper's rendezvous vertices
 EXTRA_UAVS = [UAV("uav3", 6, 24, 1000 / 60, 1800.0), UAV("uav4", 24, 6, 1000 / 60, 1800.0)]
