@@ -36,14 +36,14 @@ def mfd_cmd(
 
     from taopdp.analysis.mfd import MFDError, parse_runs, run_mfd_study
     from taopdp.analysis.mfd_report import write_mfd_outputs
-    from taopdp.experiments.spec import load_dataset_spec
     from taopdp.instance import load_instance
+    from taopdp.monitoring.estimation import dataset_from_spec
 
     if flights < 1:
         raise MFDError(f"--flights must be >= 1, got {flights}")
     runs = parse_runs(policies)
     inst = load_instance(instance)
-    gt = load_dataset_spec(dataset, inst)
+    gt = dataset_from_spec(dataset, inst)
     console = Console(stderr=True)
     with Progress(TextColumn("[bold]runs"), BarColumn(), MofNCompleteColumn(),
                   TextColumn("{task.description}"), TimeElapsedColumn(), console=console,

@@ -93,11 +93,11 @@ def experiment_cmd(
                f"= {grid.n_runs} runs of {grid.flights} flights")
     if dry_run:
         from taopdp.experiments.grid import ResultCache, plan_runs
-        from taopdp.experiments.spec import load_dataset_spec
         from taopdp.instance import load_instance
+        from taopdp.monitoring.estimation import dataset_from_spec
 
         inst = load_instance(grid.instance)
-        keys = plan_runs(grid.runs(), inst, load_dataset_spec(grid.dataset, inst))
+        keys = plan_runs(grid.runs(), inst, dataset_from_spec(grid.dataset, inst))
         c = ResultCache(cache or Path(out) / "cache")
         typer.echo(f"{sum(k in c for k in keys)} of {len(keys)} runs cached in {c.directory}")
         return

@@ -9,7 +9,8 @@ from typing import Any
 
 from taopdp.experiments.grid import GridResult, run_grid
 from taopdp.experiments.outputs import write_grid_outputs
-from taopdp.experiments.spec import GridSpec, load_dataset_spec
+from taopdp.experiments.spec import GridSpec
+from taopdp.monitoring.estimation import dataset_from_spec
 
 
 def default_output(spec: GridSpec) -> Path:
@@ -42,7 +43,7 @@ def run_experiment(
     if fresh and cache.is_dir():
         shutil.rmtree(cache)
     instance = load_instance(spec.instance)
-    gt = load_dataset_spec(spec.dataset, instance)
+    gt = dataset_from_spec(spec.dataset, instance)
     result = run_grid(spec.runs(), instance, gt, cache_dir=cache, client=client, scheduler=scheduler,
                       workers=workers, serial=serial, on_start=on_start, on_result=on_result)
     paths = write_grid_outputs(result, out, spec, figures_too=figures)

@@ -284,20 +284,3 @@ def parse_ints(text: str, what: str) -> tuple[int, ...]:
         return tuple(int(x) for x in parse_list(text, what))
     except ValueError:
         raise SpecError(f"--{what}: expected integers, got {text!r}") from None
-
-
-def load_dataset_spec(spec: str, instance):
-    """A ground-truth file, or ``synthetic[:SEED[:INTERVALS]]`` (seeded synthetic flows, no SUMO)."""
-    if spec.startswith("synthetic"):
-        from taopdp.monitoring.synthetic import synthetic_ground_truth
-
-        parts = spec.split(":")
-        try:
-            seed = int(parts[1]) if len(parts) > 1 and parts[1] else 0
-            n = int(parts[2]) if len(parts) > 2 else 600
-        except ValueError:
-            raise SpecError(f"dataset: expected synthetic[:SEED[:INTERVALS]], got {spec!r}") from None
-        return synthetic_ground_truth(instance, n_intervals=n, seed=seed)
-    from taopdp.monitoring.estimation import load_dataset
-
-    return load_dataset(spec, instance)

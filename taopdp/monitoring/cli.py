@@ -14,6 +14,7 @@ from typing import Annotated
 import typer
 
 from taopdp.errors import TaopdpError
+from taopdp.monitoring.estimation import dataset_from_spec
 
 
 class MonitoringCliError(TaopdpError):
@@ -45,27 +46,6 @@ def _parse_coverage(text: str) -> float:
     if not 0 <= x <= 100:
         raise MonitoringCliError(f"--coverage: expected a percentage 0..100, got {text!r}")
     return x / 100.0
-
-
-def _load_dataset(spec: str, instance):
-    """A dataset file, or ``synthetic[:SEED[:INTERVALS]]`` (seeded synthetic flows, no SUMO)."""
-    if spec.startswith("synthetic"):
-        from taopdp.monitoring.synthetic import synthetic_ground_truth
-
-        parts = spec.split(":")
-        try:
-            seed = int(parts[1]) if len(parts) > 1 and parts[1] else 0
-            n = int(parts[2]) if len(parts) > 2 else 600
-        except ValueError:
-            raise MonitoringCliError(
-                f"--dataset: expected synthetic[:SEED[:INTERVALS]], got {spec!r}"
-            ) from None
-        if instance is None:
-            raise MonitoringCliError("a synthetic dataset needs --instance (its edges)")
-        return synthetic_ground_truth(instance, n_intervals=n, seed=seed)
-    from taopdp.monitoring.estimation import load_dataset
-
-    return load_dataset(spec, instance)
 
 
 def calibrate_cmd(
@@ -100,7 +80,7 @@ def calibrate_cmd(
         from taopdp.instance import load_instance
 
         inst = load_instance(instance)
-    gt = _load_dataset(dataset, inst)
+    gt = dataset_from_spec(dataset, inst)
     cal = calibrate(
         gt,
         instance=inst,
@@ -189,7 +169,7 @@ def run_cmd(
         if not (decay > 0 and math.isfinite(decay)):
             raise MonitoringCliError(f"--decay must be > 0 seconds, got {decay!r}")
         inst = dataclasses.replace(inst, decay=decay)
-    gt = _load_dataset(dataset, inst)
+    gt = dataset_from_spec(dataset, inst)
     paths = output_paths(output)
     ckpt = paths["checkpoint"]
     if fresh:

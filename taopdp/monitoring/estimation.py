@@ -82,6 +82,23 @@ def load_dataset(path, instance: Instance | None = None):
         raise DatasetError(f"{path}: cannot read dataset ({exc.__class__.__name__}: {exc})") from None
 
 
+def dataset_from_spec(spec: str, instance: Instance | None = None):
+    """A ground-truth file, or ``synthetic[:SEED[:INTERVALS]]`` (seeded synthetic flows, no SUMO)."""
+    if not spec.startswith("synthetic"):
+        return load_dataset(spec, instance)
+    from taopdp.monitoring.synthetic import synthetic_ground_truth
+
+    parts = spec.split(":")
+    try:
+        seed = int(parts[1]) if len(parts) > 1 and parts[1] else 0
+        n = int(parts[2]) if len(parts) > 2 else 600
+    except ValueError:
+        raise DatasetError(f"dataset: expected synthetic[:SEED[:INTERVALS]], got {spec!r}") from None
+    if instance is None:
+        raise DatasetError("a synthetic dataset needs an instance (its edges)")
+    return synthetic_ground_truth(instance, n_intervals=n, seed=seed)
+
+
 def edge_rows(gt, instance: Instance) -> np.ndarray:
     """Row of ``gt`` holding each instance edge (instance order); error if one is missing."""
     rows = []
