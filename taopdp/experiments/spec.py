@@ -173,6 +173,19 @@ def _resolve(value: str, base: Path | None) -> str:
     return str(base / value)
 
 
+#: information-loss curve presets; any other ``curve`` value is a calibration file (``FILE[:fit]``)
+CURVE_PRESETS = ("paper", "linear", "none")
+
+
+def _resolve_curve(params: dict[str, Any], base: Path | None) -> dict[str, Any]:
+    """A calibration file named by ``curve`` is, like ``instance``, relative to the spec file."""
+    curve = params.get("curve")
+    if isinstance(curve, str) and curve not in CURVE_PRESETS:
+        path, sep, fit = curve.partition(":")
+        params["curve"] = _resolve(path, base) + sep + fit
+    return params
+
+
 def spec_from_dict(data: dict[str, Any], base: Path | None = None) -> GridSpec:
     """Validate the TOML structure (percent coverages, minutes) and build a :class:`GridSpec`."""
     for k in data:
@@ -251,7 +264,7 @@ def spec_from_dict(data: dict[str, Any], base: Path | None = None) -> GridSpec:
         coverages=tuple(float(c) / 100.0 for c in covs),
         seeds=tuple(int(s) for s in seeds),
         backends=str_list("backends", ("enum",)),
-        policy_params={k: dict(v) for k, v in pp.items()},
+        policy_params={k: _resolve_curve(dict(v), base) for k, v in pp.items()},
         paper=paper_t,
         description=description,
     )

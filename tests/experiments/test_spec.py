@@ -76,3 +76,13 @@ def test_parsers_and_overrides():
 def test_smoke_spec_runs_on_synthetic_flows():
     s = load_spec(EXPERIMENTS / "smoke.toml")
     assert s.dataset.startswith("synthetic") and s.n_runs == 16
+
+
+def test_curve_files_are_relative_to_the_spec_and_presets_stay(tmp_path):
+    from taopdp.experiments.spec import load_spec
+
+    base = """name = "c"\ninstance = "i.json"\ndataset = "synthetic"\n[scenarios]\nstarts_min = [0]\n"""
+    (tmp_path / "a.toml").write_text(base + '[policy_params.ours]\ncurve = "cal/curve.json:exp"\n')
+    (tmp_path / "b.toml").write_text(base + '[policy_params.ours]\ncurve = "linear"\n')
+    assert load_spec(tmp_path / "a.toml").policy_params["ours"]["curve"] == f"{tmp_path}/cal/curve.json:exp"
+    assert load_spec(tmp_path / "b.toml").policy_params["ours"]["curve"] == "linear"
