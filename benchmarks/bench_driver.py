@@ -10,30 +10,16 @@ estimation, MAE). Protocol and figures: docs/multi-flight.md.
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import pytest
 
-from taopdp.instance import load_instance
 from taopdp.monitoring.driver import run_policy
-from taopdp.monitoring.synthetic import synthetic_ground_truth
 
-SIOUX_GV = Path(__file__).resolve().parent.parent / "instances" / "sioux-gv.json"
 POLICIES = ["ours", "linear", "noinfo", "otop-rv"]
 
 
 @pytest.fixture(scope="module")
-def setting():
-    inst = load_instance(SIOUX_GV)
-    path = os.environ.get("TAOPDP_BENCH_DATASET")
-    if path:
-        from taopdp.monitoring.estimation import load_dataset
-
-        gt = load_dataset(path, inst)
-    else:
-        gt = synthetic_ground_truth(inst, n_intervals=150, seed=7)
-    return inst, gt
+def setting(sioux_gv_truth):
+    return sioux_gv_truth
 
 
 @pytest.mark.parametrize("policy", POLICIES)

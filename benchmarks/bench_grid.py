@@ -12,31 +12,18 @@ runs per minute of each round. Protocol and figures: docs/experiments.md.
 from __future__ import annotations
 
 import logging
-import os
 import tempfile
-from pathlib import Path
 
 import pytest
 
 from taopdp.experiments.grid import run_grid
 from taopdp.experiments.spec import GridSpec, scenario_starts
-from taopdp.instance import load_instance
-from taopdp.monitoring.synthetic import synthetic_ground_truth
-
-SIOUX_GV = Path(__file__).resolve().parent.parent / "instances" / "sioux-gv.json"
 
 
 @pytest.fixture(scope="module")
-def setting():
-    inst = load_instance(SIOUX_GV)
-    path = os.environ.get("TAOPDP_BENCH_DATASET")
-    if path:
-        from taopdp.monitoring.estimation import load_dataset
-
-        gt = load_dataset(path, inst)
-    else:
-        gt = synthetic_ground_truth(inst, n_intervals=150, seed=7)
-    spec = GridSpec(name="bench", instance=str(SIOUX_GV), dataset="-",
+def setting(sioux_gv_truth):
+    inst, gt = sioux_gv_truth
+    spec = GridSpec(name="bench", instance="instances/sioux-gv.json", dataset="-",
                     scenarios=scenario_starts(2, 200 * 60.0), flights=20,
                     policies=("ours", "linear", "noinfo", "otop-rv"), coverages=(0.0,))
     return inst, gt, spec.runs()
