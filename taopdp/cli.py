@@ -113,6 +113,8 @@ def import_tntp(
     output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write")],
     uavs: Annotated[str, typer.Option(help="'auto' or START:END pairs, e.g. '4:22,22:4'")] = "auto",
     n_uavs: Annotated[int, typer.Option(help="number of UAVs when --uavs auto")] = 2,
+    reach: Annotated[float, typer.Option(help="--uavs auto: start and end at most this fraction of the range "
+                                               "speed × budget apart")] = 0.75,
     speed: Annotated[float, typer.Option(help="UAV speed, m/s")] = 1000.0 / 60.0,
     budget: Annotated[float, typer.Option(help="flight budget T, s")] = 1800.0,
     decay: Annotated[float, typer.Option(help="decay constant c, s")] = 900.0,
@@ -129,8 +131,8 @@ def import_tntp(
 
     overrides = {k: v for k, v in (("crs", crs), ("coord_unit", coord_unit), ("length_unit", length_unit))
                  if v is not None}
-    inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=n_uavs, speed=speed, budget=budget, decay=decay,
-                                  weight=weight, lengths=lengths, name=name, **overrides)
+    inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=n_uavs, reach=reach, speed=speed, budget=budget,
+                                  decay=decay, weight=weight, lengths=lengths, name=name, **overrides)
     save_instance(inst, output)
     lens = [e.length for e in inst.network.edges]
     console.print(f"{output}: {len(inst.network.nodes)} nodes, {inst.network.n_edges} edges "

@@ -251,24 +251,26 @@ def test_explicit_uavs_reproduce_the_paper_sioux_instance():
     assert inst.decay == ref.decay and inst.name == "SiouxFalls"
 
 
-@pytest.mark.parametrize(("folder", "name"), [("Berlin-Friedrichshain", "berlin-friedrichshain"),
-                                               ("Anaheim", "anaheim"), ("Chicago-Sketch", "chicago-sketch")])
-def test_shipped_tntp_instances_are_reproducible(folder, name):
-    """instances/NAME.json == instance_from_tntp_dir(data/tntp/FOLDER, name=NAME), see docs."""
+@pytest.mark.parametrize(("folder", "name", "kw"), [
+    ("Berlin-Friedrichshain", "berlin-friedrichshain", {}), ("Anaheim", "anaheim", {}),
+    # reach 0.75 picks 535 <-> 700 in Chicago, where no two pair-disjoint paths fit (cpsat proves it)
+    ("Chicago-Sketch", "chicago-sketch", {"reach": 0.5})])
+def test_shipped_tntp_instances_are_reproducible(folder, name, kw):
+    """instances/NAME.json == instance_from_tntp_dir(data/tntp/FOLDER, name=NAME, **kw), see docs."""
     shipped = load_instance(ROOT / "instances" / f"{name}.json")
-    assert instance_from_tntp_dir(TNTP / folder, name=name) == shipped
+    assert instance_from_tntp_dir(TNTP / folder, name=name, **kw) == shipped
 
 
 #: plausible edge-length ranges (m) and sizes of the shipped networks
 SHIPPED_TNTP = [
-    ("berlin-friedrichshain", 200, 339, 5, 700),
-    ("anaheim", 378, 796, 50, 3200),
-    ("chicago-sketch", 546, 2176, 100, 65_000),
+    ("berlin-friedrichshain", 200, 339, 5, 700, 0.75),
+    ("anaheim", 378, 796, 50, 3200, 0.75),
+    ("chicago-sketch", 546, 2176, 100, 65_000, 0.5),
 ]
 
 
-@pytest.mark.parametrize(("name", "n_nodes", "n_edges", "lo", "hi"), SHIPPED_TNTP)
-def test_shipped_tntp_instances_are_plausible(name, n_nodes, n_edges, lo, hi):
+@pytest.mark.parametrize(("name", "n_nodes", "n_edges", "lo", "hi", "frac"), SHIPPED_TNTP)
+def test_shipped_tntp_instances_are_plausible(name, n_nodes, n_edges, lo, hi, frac):
     inst = load_instance(ROOT / "instances" / f"{name}.json")
     net = inst.network
     lengths = [e.length for e in net.edges]
@@ -280,9 +282,9 @@ def test_shipped_tntp_instances_are_plausible(name, n_nodes, n_edges, lo, hi):
     ids, dist = shortest_lengths(net)
     d_se, d_es = dist[ids.index(s), ids.index(e)], dist[ids.index(e), ids.index(s)]
     reach = inst.uavs[0].speed * inst.uavs[0].budget
-    assert max(d_se, d_es) <= 0.75 * reach + 1e-6          # feasible with slack
+    assert max(d_se, d_es) <= frac * reach + 1e-6          # feasible with slack
     diameter = dist[np.isfinite(dist)].max()
-    assert min(d_se, d_es) >= 0.7 * min(0.75 * reach, diameter)      # ... and far apart
+    assert min(d_se, d_es) >= 0.7 * min(frac * reach, diameter)      # ... and far apart
 
 
 @pytest.mark.parametrize(("name", "zones"),
