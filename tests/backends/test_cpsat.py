@@ -4,18 +4,16 @@ and on random small instances."""
 
 from __future__ import annotations
 
-import math
 import random
 from pathlib import Path
 
 import pytest
-from tiny_instances import kite, square, u
+from tiny_instances import kite, random_instance, square, u
 
 from taopdp.backends.cpsat import CpSatBackend
 from taopdp.backends.enumeration import EnumBackend
 from taopdp.formulations import get_formulation
-from taopdp.instance import UAV, Instance, load_instance
-from taopdp.network import Edge, Node, RoadNetwork
+from taopdp.instance import UAV, load_instance
 from taopdp.plan import Plan, Route, SolutionStatus, SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
 
@@ -147,28 +145,6 @@ def test_sioux_agrees_with_enum(backend, formulation):
     assert e < 2e-3
     assert res.objective == pytest.approx(ref.objective, abs=2 * e + 1e-9)
     assert res.bound >= ref.objective - 1e-9
-
-
-def random_instance(rng: random.Random, n: int, m: int, node_based: bool) -> Instance:
-    pts = {i: (rng.uniform(0, 100), rng.uniform(0, 100)) for i in range(1, n + 1)}
-    nodes = tuple(Node(i, x, y) for i, (x, y) in pts.items())
-    edges = []
-    for a in pts:
-        for b in pts:
-            if a < b and (node_based or rng.random() < 0.6):
-                ln = round(math.dist(pts[a], pts[b]), 3)
-                edges.append(Edge(f"{a}-{b}", a, b, ln))
-                if node_based or rng.random() < 0.85:
-                    edges.append(Edge(f"{b}-{a}", b, a, ln))
-    weights = tuple(0.0 if node_based else round(rng.uniform(0, 3), 2) for _ in edges)
-    uavs = []
-    for k in range(m):
-        s = rng.randint(1, n)
-        e = s if rng.random() < 0.3 else rng.randint(1, n)
-        uavs.append(UAV(f"u{k}", s, e, rng.uniform(1, 3), rng.uniform(60, 200)))
-    prizes = {i: float(rng.randint(0, 9)) for i in pts} if node_based else {}
-    return Instance("random", RoadNetwork(nodes, tuple(edges), crs="xy"), tuple(uavs), weights,
-                    decay=rng.uniform(30, 200), prizes=prizes)
 
 
 @pytest.mark.parametrize("formulation", ["taop-dp", "taop", "otop-rv", "top"])

@@ -10,12 +10,11 @@ from pathlib import Path
 
 import networkx as nx
 import pytest
-from tiny_instances import kite, square, u
+from tiny_instances import kite, random_instance, square, u
 
 from taopdp.backends.enumeration import EnumBackend
 from taopdp.formulations import get_formulation
 from taopdp.instance import UAV, Instance, load_instance
-from taopdp.network import Edge, Node, RoadNetwork
 from taopdp.plan import Plan, Route, SolutionStatus, SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
 
@@ -161,29 +160,6 @@ def test_gap_option_prunes_within_gap(backend):
 
 
 # -- random small instances against brute force --------------------------------------------------
-def random_instance(rng: random.Random, n: int, m: int, node_based: bool = False) -> Instance:
-    pts = {i: (rng.uniform(0, 100), rng.uniform(0, 100)) for i in range(1, n + 1)}
-    nodes = tuple(Node(i, x, y) for i, (x, y) in pts.items())
-    edges = []
-    for a, b in itertools.combinations(pts, 2):
-        if not node_based and rng.random() > 0.6:
-            continue
-        ln = round(math.dist(pts[a], pts[b]), 3)
-        if node_based or rng.random() < 0.85:
-            edges += [Edge(f"{a}-{b}", a, b, ln), Edge(f"{b}-{a}", b, a, ln)]
-        else:                                          # one-way street
-            edges.append(Edge(f"{a}-{b}", a, b, ln))
-    net = RoadNetwork(nodes, tuple(edges), crs="xy")
-    weights = tuple(0.0 if node_based else round(rng.uniform(0, 3), 2) for _ in edges)
-    uavs = []
-    for k in range(m):
-        s = rng.randint(1, n)
-        e = s if rng.random() < 0.3 else rng.randint(1, n)
-        uavs.append(UAV(f"u{k}", s, e, rng.uniform(1, 3), rng.uniform(60, 200)))
-    prizes = {i: float(rng.randint(0, 9)) for i in pts} if node_based else {}
-    return Instance("random", net, tuple(uavs), weights, decay=rng.uniform(30, 200), prizes=prizes)
-
-
 def brute_force(inst: Instance, form, max_combos: int = 3000) -> float | None | str:
     """Max of ``evaluate`` over all combinations of simple routes that pass ``violations``
     (``"skip"`` when there are more than ``max_combos`` combinations)."""

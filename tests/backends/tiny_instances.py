@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import math
+import random
 
 from taopdp.instance import UAV, Instance
 from taopdp.network import Edge, Node, RoadNetwork
@@ -36,3 +38,27 @@ def square(m: int, budget: float) -> Instance:
 
 def u(uid: str, s: int, e: int, budget: float) -> UAV:
     return UAV(uid, s, e, 10.0, budget)
+
+
+def random_instance(rng: random.Random, n: int, m: int, node_based: bool = False) -> Instance:
+    """Random small instance: n points, ~60 % of pairs joined (15 % one-way), m UAVs (30 % closed tours)."""
+    pts = {i: (rng.uniform(0, 100), rng.uniform(0, 100)) for i in range(1, n + 1)}
+    nodes = tuple(Node(i, x, y) for i, (x, y) in pts.items())
+    edges = []
+    for a, b in itertools.combinations(pts, 2):
+        if not node_based and rng.random() > 0.6:
+            continue
+        ln = round(math.dist(pts[a], pts[b]), 3)
+        if node_based or rng.random() < 0.85:
+            edges += [Edge(f"{a}-{b}", a, b, ln), Edge(f"{b}-{a}", b, a, ln)]
+        else:                                          # one-way street
+            edges.append(Edge(f"{a}-{b}", a, b, ln))
+    net = RoadNetwork(nodes, tuple(edges), crs="xy")
+    weights = tuple(0.0 if node_based else round(rng.uniform(0, 3), 2) for _ in edges)
+    uavs = []
+    for k in range(m):
+        s = rng.randint(1, n)
+        e = s if rng.random() < 0.3 else rng.randint(1, n)
+        uavs.append(UAV(f"u{k}", s, e, rng.uniform(1, 3), rng.uniform(60, 200)))
+    prizes = {i: float(rng.randint(0, 9)) for i in pts} if node_based else {}
+    return Instance("random", net, tuple(uavs), weights, decay=rng.uniform(30, 200), prizes=prizes)
