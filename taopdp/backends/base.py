@@ -1,8 +1,12 @@
 """Backend contract: ``solve(instance, formulation, options) -> Result``.
 
-A backend implements :meth:`Backend._solve` and returns a :class:`RawSolution`; the shared
-:meth:`Backend.solve` times it, re-evaluates the plan with the formulation (the single source of
-truth for objective values), fills the per-route report and sets the two status enums.
+A backend states which objective terms it compiles (:attr:`Backend.terms`, refined by
+:meth:`Backend.unsupported`) and implements :meth:`Backend._solve` on the shared
+:class:`~taopdp.backends.problem.ProblemData` — the formulation's declaration, never its name or
+class. The shared :meth:`Backend.solve` refuses what the backend cannot compile
+(:class:`UnsupportedError` naming the term and the backends that can), builds the problem data,
+times the solve, re-evaluates the plan with the formulation (the single source of truth for
+objective values), fills the per-route report and sets the two status enums.
 """
 
 from __future__ import annotations
@@ -12,11 +16,14 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+from taopdp.backends.problem import ProblemData
 from taopdp.errors import UnsupportedError
 from taopdp.plan import Plan, Result, SolutionStatus, SolveOptions, TerminationCondition
 
 if TYPE_CHECKING:
     from taopdp.formulations.base import Formulation
+    from taopdp.formulations.model import Declaration
+    from taopdp.formulations.terms import Term
     from taopdp.instance import Instance
 
 
@@ -34,11 +41,12 @@ class RawSolution:
 
 
 class Backend(ABC):
-    """A solver for one or more formulations."""
+    """A solver for every declaration whose terms and rules it can compile."""
 
     name: str = ""
     summary: str = ""
-    formulations: frozenset[str] = frozenset()
+    #: objective term types this backend compiles (see :mod:`taopdp.formulations.terms`)
+    terms: frozenset[type[Term]] = frozenset()
     exact: bool = True
 
     def available(self) -> bool:
@@ -48,23 +56,47 @@ class Backend(ABC):
     def version(self) -> str:
         return ""
 
+    def unsupported(self, declaration: Declaration) -> str | None:
+        """Why this backend cannot compile ``declaration`` (``None``: it can).
+
+        The default accepts the shipped route structure (simple paths within a budget) and every
+        term whose type is in :attr:`terms`; backends refine it for term combinations or
+        parameters they cannot handle.
+        """
+        routes = declaration.routes
+        if not (routes.elementary and routes.budget):
+            return f"route structure '{routes.describe()}'"
+        for term in declaration.objective:
+            if type(term) not in self.terms:
+                return f"objective term {term!r}"
+        return None
+
     def supports(self, formulation: Formulation) -> bool:
-        return formulation.name in self.formulations
+        return self.unsupported(formulation.declare()) is None
+
+    @property
+    def formulations(self) -> frozenset[str]:
+        """Names of the registered formulations this backend can solve (for listings)."""
+        from taopdp.formulations import FORMULATIONS
+
+        return frozenset(n for n, cls in FORMULATIONS.items() if self.unsupported(cls().declare()) is None)
 
     @abstractmethod
-    def _solve(self, instance: Instance, formulation: Formulation, options: SolveOptions) -> RawSolution:
-        """Solve; return a plan (or none) and why the search stopped."""
+    def _solve(self, data: ProblemData, options: SolveOptions) -> RawSolution:
+        """Solve the declared problem; return a plan (or none) and why the search stopped."""
 
     def solve(self, instance: Instance, formulation: Formulation, options: SolveOptions | None = None) -> Result:
         options = options or SolveOptions()
-        if not self.supports(formulation):
+        declaration = formulation.declare()
+        reason = self.unsupported(declaration)
+        if reason is not None:
             raise UnsupportedError(
-                f"backend {self.name!r} does not support formulation {formulation.name!r} "
-                f"(it supports: {', '.join(sorted(self.formulations))})")
+                f"backend {self.name!r} cannot compile {reason} of formulation {formulation.name!r}; "
+                f"backends that can: {', '.join(_backends_for(declaration)) or 'none'}")
         if not self.available():
             raise UnsupportedError(f"backend {self.name!r} is not available: its solver is not installed")
-        t0 = time.perf_counter()
-        raw = self._solve(instance, formulation, options)
+        t0 = time.perf_counter()                  # preprocessing counts as solve time
+        raw = self._solve(ProblemData.build(instance, declaration), options)
         wall = time.perf_counter() - t0
         objective, routes = None, []
         if raw.plan is not None:
@@ -85,3 +117,10 @@ class Backend(ABC):
             solver_name=self.name, solver_version=self.version(), seed=options.seed, routes=routes,
             solver_objective=raw.solver_objective, log=raw.log, message=raw.message,
             instance=instance.name, info=dict(raw.info))
+
+
+def _backends_for(declaration: Declaration) -> list[str]:
+    """Names of the registered backends that can compile ``declaration``."""
+    from taopdp.backends import BACKENDS, get_backend
+
+    return [n for n in BACKENDS if get_backend(n).unsupported(declaration) is None]

@@ -1,14 +1,18 @@
-"""Formulation catalogue. Adding a variant: a module with a :class:`Formulation` subclass and one
-line in :data:`FORMULATIONS` (see docs/extending.md)."""
+"""Formulation catalogue. Adding a variant: a module with a :class:`Formulation` subclass whose
+:meth:`~Formulation.declare` states its terms, and one line in :data:`FORMULATIONS` — or no class
+at all, :func:`compose` (see docs/extending.md)."""
 
 from __future__ import annotations
 
 from taopdp.errors import UnsupportedError
-from taopdp.formulations.base import Formulation
+from taopdp.formulations.base import Formulation, compose
+from taopdp.formulations.model import PAIR_ONCE, REPEATABLE, VERTEX_ONCE, Declaration, RouteStructure, Sharing
 from taopdp.formulations.otop_rv import OtopRV
 from taopdp.formulations.taop import Taop
 from taopdp.formulations.taop_dp import TaopDP
+from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, Term, VertexPrize
 from taopdp.formulations.top import Top
+from taopdp.formulations.top_dp import TopDP
 
 #: name -> factory; keyword arguments (e.g. ``beta`` for otop-rv) are passed through.
 FORMULATIONS: dict[str, type[Formulation]] = {
@@ -16,6 +20,7 @@ FORMULATIONS: dict[str, type[Formulation]] = {
     Taop.name: Taop,
     OtopRV.name: OtopRV,
     Top.name: Top,
+    TopDP.name: TopDP,
 }
 
 
@@ -28,4 +33,6 @@ def get_formulation(name: str, **params) -> Formulation:
     return cls(**params)
 
 
-__all__ = ["FORMULATIONS", "Formulation", "get_formulation"]
+__all__ = ["FORMULATIONS", "PAIR_ONCE", "REPEATABLE", "VERTEX_ONCE", "Declaration", "Formulation", "PairProfit",
+           "RepeatedPairProfit", "RouteStructure", "Sharing", "Term", "TopDP", "VertexPrize", "compose",
+           "get_formulation"]

@@ -1,90 +1,81 @@
-"""What every formulation provides: routing rules, ``evaluate`` and a reference MILP.
+"""What every formulation provides: a :class:`Declaration`, ``evaluate`` and the rules check.
 
-``evaluate(instance, plan)`` is the single source of truth for objective values: it walks each
-route and recomputes arrival times from the edge lengths and the UAV speed, never trusting a
+A formulation *declares* its route structure, sharing rule and objective terms
+(:mod:`taopdp.formulations.model`, :mod:`taopdp.formulations.terms`); backends compile the
+declaration and never look at the formulation's name or class. ``evaluate(instance, plan)`` is
+derived from the same terms and is the single source of truth for objective values: it walks
+each route and recomputes arrival times from the edge lengths and the UAV speed, never trusting a
 solver's ``a``/``z`` values (see DESIGN §4).
 """
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
 from collections import Counter
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from taopdp.plan import Plan, Route, RouteReport
+from taopdp.formulations.model import Declaration, RouteStructure, Sharing
+from taopdp.formulations.terms import Term
+from taopdp.formulations.walks import Walk, walk, walk_plan
+from taopdp.plan import Plan, RouteReport
 
 if TYPE_CHECKING:
     import pyomo.environ as pyo
 
-    from taopdp.instance import UAV, Instance
+    from taopdp.instance import Instance
 
 #: Relative tolerance on the flight budget (eq. 8) when a plan is checked.
 BUDGET_TOL = 1e-6
 
-
-@dataclass(frozen=True)
-class Walk:
-    """A route walked along the network: edge positions and arrival time at each vertex."""
-
-    edges: tuple[int, ...]
-    arrival: tuple[float, ...]   # arrival[0] = 0 at the start vertex
-    length: float
-
-    @property
-    def flight_time(self) -> float:
-        return self.arrival[-1]
+__all__ = ["BUDGET_TOL", "Formulation", "Walk", "compose", "walk"]
 
 
-def walk(instance: Instance, uav: UAV, route: Route) -> Walk:
-    """Walk ``route``; raise ``ValueError`` if two consecutive vertices are not an edge."""
-    net = instance.network
-    t, length = 0.0, 0.0
-    edges, arrival = [], [0.0]
-    for a, b in route.arcs:
-        k = net.edge_index(a, b)
-        if k is None:
-            raise ValueError(f"no edge {a}->{b}")
-        edges.append(k)
-        length += net.edges[k].length
-        t += net.edges[k].length / uav.speed
-        arrival.append(t)
-    return Walk(tuple(edges), tuple(arrival), length)
+class Formulation:
+    """A backend-independent model of one flight, given by its :meth:`declare`.
 
-
-class Formulation(ABC):
-    """A backend-independent model of one flight.
-
-    Class attributes say what the routing rules are, so that generic backends (CP-SAT,
-    enumeration, heuristics) and the verifier can implement them without knowing the class:
-
-    ``arc_based``
-        profits sit on edges (``True``) or on vertices (``False``, classic TOP).
-    ``pair_once``
-        an undirected edge {i, j} may be traversed at most once per flight over all UAVs and both
-        directions (eq. 5).
-    ``vertex_once``
-        a vertex other than a start/end vertex may be visited by at most one UAV (node-based TOP).
+    Subclasses set ``name`` and ``summary`` and implement :meth:`declare`; a subclass that only
+    renames (``class MyDP(TaopDP): name = "my-dp"``) solves exactly as its parent on every
+    backend. A formulation made of existing terms needs no class at all: :func:`compose`.
     """
 
     name: str = ""
     summary: str = ""
-    arc_based: bool = True
-    pair_once: bool = True
-    vertex_once: bool = False
+
+    def declare(self) -> Declaration:
+        """Route structure, sharing rule and objective terms of this formulation."""
+        raise NotImplementedError(f"formulation {self.name!r} declares nothing")
+
+    @property
+    def declaration(self) -> Declaration:
+        return self.declare()
+
+    @property
+    def sharing(self) -> Sharing:
+        return self.declare().sharing
+
+    @property
+    def objective(self) -> tuple[Term, ...]:
+        return self.declare().objective
+
+    def __repr__(self) -> str:
+        return f"<formulation {self.name!r}: {self.declare().describe()}>"
 
     # -- objective ---------------------------------------------------------------------------
-    @abstractmethod
     def route_profits(self, instance: Instance, plan: Plan) -> dict[str, float]:
-        """Objective contribution of each UAV's route; they sum to :meth:`evaluate`."""
+        """Objective contribution of each UAV's route: the sum of every term's (they sum to
+        :meth:`evaluate`)."""
+        walks = walk_plan(instance, plan)
+        out = dict.fromkeys(walks, 0.0)
+        for term in self.declare().objective:
+            for uid, value in term.route_values(instance, walks).items():
+                out[uid] += value
+        return out
 
     def evaluate(self, instance: Instance, plan: Plan) -> float:
         """Objective value of ``plan`` computed from the routes alone."""
         return float(sum(self.route_profits(instance, plan).values()))
 
     def walks(self, instance: Instance, plan: Plan) -> dict[str, Walk]:
-        uavs = {u.id: u for u in instance.uavs}
-        return {r.uav: walk(instance, uavs[r.uav], r) for r in plan.routes}
+        return walk_plan(instance, plan)
 
     def report(self, instance: Instance, plan: Plan) -> list[RouteReport]:
         profits = self.route_profits(instance, plan)
@@ -144,12 +135,13 @@ class Formulation(ABC):
             for v in set(vs):
                 if v not in depots:
                     vertex_use.setdefault(v, []).append(u.id)
-        if self.pair_once:
+        sharing = self.declare().sharing
+        if sharing.pair_once:
             for p, n in sorted(pair_use.items()):
                 if n > 1:
                     e = net.edges[p]
                     out.append(f"edge {{{e.tail},{e.head}}} traversed {n} times (eq. 5 allows once)")
-        if self.vertex_once:
+        if sharing.vertex_once:
             for v, who in sorted(vertex_use.items()):
                 if len(who) > 1:
                     out.append(f"vertex {v} visited by {len(who)} UAVs {who} (each vertex at most once)")
@@ -163,3 +155,26 @@ class Formulation(ABC):
     def plan_from_pyomo(self, instance: Instance, model: pyo.ConcreteModel) -> Plan:
         """Read the routes out of a solved reference model."""
         raise NotImplementedError(f"formulation {self.name!r} has no Pyomo model")
+
+
+class _Composed(Formulation):
+    """A formulation given by its declaration alone (see :func:`compose`)."""
+
+    def __init__(self, name: str, declaration: Declaration, summary: str = "") -> None:
+        self.name = name
+        self.summary = summary or declaration.describe()
+        self._declaration = declaration
+
+    def declare(self) -> Declaration:
+        return self._declaration
+
+
+def compose(name: str, *objective: Term, sharing: Sharing, routes: RouteStructure | None = None,
+            summary: str = "") -> Formulation:
+    """A formulation assembled from existing terms, solvable by every backend that supports them.
+
+    Example: ``compose("taop-dp-rv", PairProfit(decay=True), sharing=REPEATABLE)`` is P1 with
+    repeatable visits.
+    """
+    decl = Declaration(tuple(objective), sharing, routes if routes is not None else RouteStructure())
+    return _Composed(name, decl, summary)

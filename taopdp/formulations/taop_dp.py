@@ -9,6 +9,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from taopdp.formulations.base import Formulation
+from taopdp.formulations.model import PAIR_ONCE, Declaration
+from taopdp.formulations.terms import PairProfit
 
 if TYPE_CHECKING:
     import pyomo.environ as pyo
@@ -22,22 +24,12 @@ class TaopDP(Formulation):
 
     name = "taop-dp"
     summary = "P1: team arc orienteering, profit w_ij + w_ji minus decay (d_ij + d_ji)·z_ijk (eqs. 1-12)"
+    #: whether the pair profit decays with the finish time z (eq. 1); ``False`` gives TAOP
     decreasing = True
 
-    def route_profits(self, instance: Instance, plan: Plan) -> dict[str, float]:
-        net, w, d = instance.network, instance.weights, instance.decay_ratios
-        out = {}
-        for uid, wk in self.walks(instance, plan).items():
-            total = 0.0
-            for pos, k in enumerate(wk.edges):
-                r = net.reverse[k]
-                wij = w[k] + (w[r] if r is not None else 0.0)
-                total += wij
-                if self.decreasing:
-                    dij = d[k] + (d[r] if r is not None else 0.0)
-                    total -= dij * wk.arrival[pos + 1]      # z_ijk = arrival at j (eq. 11)
-            out[uid] = total
-        return out
+    def declare(self) -> Declaration:
+        """Eq. 1 as one :class:`PairProfit` term; eq. 5 as the pair-once sharing rule."""
+        return Declaration(objective=(PairProfit(decay=self.decreasing),), sharing=PAIR_ONCE)
 
     # -- reference MILP ----------------------------------------------------------------------
     def build_pyomo(self, instance: Instance, variant: str = "as-written") -> pyo.ConcreteModel:

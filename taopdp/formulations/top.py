@@ -10,6 +10,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from taopdp.formulations.base import Formulation
+from taopdp.formulations.model import VERTEX_ONCE, Declaration
+from taopdp.formulations.terms import VertexPrize
 
 if TYPE_CHECKING:
     import pyomo.environ as pyo
@@ -23,21 +25,10 @@ class Top(Formulation):
 
     name = "top"
     summary = "classic node-based team orienteering: sum of vertex prizes, each vertex once"
-    arc_based = False
-    pair_once = False
-    vertex_once = True
 
-    def route_profits(self, instance: Instance, plan: Plan) -> dict[str, float]:
-        seen: set[int] = set()
-        out = {}
-        for r in plan.routes:
-            total = 0.0
-            for v in r.vertices:
-                if v not in seen:
-                    seen.add(v)
-                    total += instance.prizes.get(v, 0.0)
-            out[r.uav] = total
-        return out
+    def declare(self) -> Declaration:
+        """Vertex prizes collected once; each non-depot vertex visited by at most one UAV."""
+        return Declaration(objective=(VertexPrize(decay=False),), sharing=VERTEX_ONCE)
 
     # -- reference MILP ----------------------------------------------------------------------
     def build_pyomo(self, instance: Instance, variant: str = "as-written") -> pyo.ConcreteModel:
