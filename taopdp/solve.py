@@ -1,4 +1,5 @@
-"""Library entry points behind ``taopdp solve`` and ``taopdp verify``."""
+"""Library entry points: :func:`solve` for Python users, and what ``taopdp solve`` / ``taopdp verify``
+call."""
 
 from __future__ import annotations
 
@@ -7,23 +8,42 @@ from pathlib import Path
 
 from taopdp.backends import get_backend
 from taopdp.errors import TaopdpError
-from taopdp.formulations import get_formulation
-from taopdp.instance import load_instance
+from taopdp.formulations import Formulation, get_formulation, parameters
+from taopdp.instance import Instance, load_instance
 from taopdp.plan import Plan, Result, SolveOptions
 from taopdp.verify import Verdict, verify_plan
+
+
+def solve(instance: Instance, formulation: str | Formulation = "taop-dp", backend: str = "enum",
+          **options) -> Result:
+    """Solve one flight of ``instance``.
+
+    ``formulation`` is a registered name (``"taop-dp"``, ``"top-dp"``, ...) or any
+    :class:`~taopdp.formulations.Formulation` (a subclass, or one made by
+    :func:`~taopdp.formulations.compose`); ``options`` are :class:`~taopdp.plan.SolveOptions`
+    fields (``time_limit``, ``gap``, ``threads``, ``seed``, ``model_variant``, ...). The objective
+    of the returned plan is re-evaluated by the formulation; check the plan with
+    :func:`taopdp.verify.verify_plan`.
+    """
+    form = get_formulation(formulation) if isinstance(formulation, str) else formulation
+    try:
+        opts = SolveOptions(**options)
+    except (TypeError, ValueError) as exc:
+        raise TaopdpError(str(exc)) from None
+    return get_backend(backend).solve(instance, form, opts)
+
+
+def _formulation(name: str, beta: float) -> Formulation:
+    """The named formulation, with ``beta`` where it has that parameter (OTOP-RV, eq. 16)."""
+    return get_formulation(name, **({"beta": beta} if "beta" in parameters(name) else {}))
 
 
 def solve_instance(path: str | Path, *, formulation: str = "taop-dp", backend: str = "enum",
                    beta: float = 0.8, **options) -> tuple[Result, Verdict]:
     """Load ``path``, solve it and verify the plan independently."""
     inst = load_instance(path)
-    params = {"beta": beta} if formulation == "otop-rv" else {}
-    form = get_formulation(formulation, **params)
-    try:
-        opts = SolveOptions(**options)
-    except ValueError as exc:
-        raise TaopdpError(str(exc)) from None
-    result = get_backend(backend).solve(inst, form, opts)
+    form = _formulation(formulation, beta)
+    result = solve(inst, form, backend, **options)
     verdict = (verify_plan(inst, form, result.plan, result.objective) if result.plan is not None
                else Verdict())
     return result, verdict
@@ -43,7 +63,7 @@ def verify_result_file(instance: str | Path, result: str | Path, *, formulation:
     if not isinstance(data, dict) or not isinstance(data.get("plan"), dict):
         raise TaopdpError(f"{src}: plan: required object mapping UAV id to vertex list is missing")
     name = formulation or data.get("formulation") or "taop-dp"
-    form = get_formulation(name, **({"beta": beta} if name == "otop-rv" else {}))
+    form = _formulation(name, beta)
     try:
         plan = Plan.from_dict(data["plan"])
     except (TypeError, ValueError) as exc:

@@ -24,15 +24,36 @@ FORMULATIONS: dict[str, type[Formulation]] = {
 }
 
 
-def get_formulation(name: str, **params) -> Formulation:
-    """Formulation by name, e.g. ``get_formulation("otop-rv", beta=0.8)``."""
+def _lookup(name: str) -> type[Formulation]:
     try:
-        cls = FORMULATIONS[name]
+        return FORMULATIONS[name]
     except KeyError:
         raise UnsupportedError(f"unknown formulation {name!r}; choose one of {', '.join(FORMULATIONS)}") from None
-    return cls(**params)
+
+
+def parameters(name: str) -> tuple[str, ...]:
+    """Keyword parameters of formulation ``name`` (e.g. ``("beta",)`` for otop-rv)."""
+    import inspect
+
+    cls = _lookup(name)
+    if cls.__init__ is object.__init__:
+        return ()
+    return tuple(p for p in inspect.signature(cls.__init__).parameters if p != "self")
+
+
+def get_formulation(name: str, **params) -> Formulation:
+    """Formulation by name, e.g. ``get_formulation("otop-rv", beta=0.8)``."""
+    cls = _lookup(name)
+    unknown = sorted(set(params) - set(parameters(name)))
+    if unknown:
+        raise UnsupportedError(f"formulation {name!r} has no parameter {unknown[0]!r} "
+                               f"(its parameters: {', '.join(parameters(name)) or 'none'})")
+    try:
+        return cls(**params)
+    except ValueError as exc:
+        raise UnsupportedError(f"formulation {name!r}: {exc}") from None
 
 
 __all__ = ["FORMULATIONS", "PAIR_ONCE", "REPEATABLE", "VERTEX_ONCE", "Declaration", "Formulation", "PairProfit",
            "RepeatedPairProfit", "RouteStructure", "Sharing", "Term", "TopDP", "VertexPrize", "compose",
-           "get_formulation"]
+           "get_formulation", "parameters"]

@@ -1,24 +1,45 @@
 """One suite over every registered backend × supported formulation (as Pyomo's solver tests).
 
 Tiny instances whose optima are computed by hand in the comments; an infeasible instance; a closed
-tour (start == end). Every returned plan must pass the independent verifier, exact backends must
-hit the optimum, heuristics must never exceed it.
+tour (start == end); renamed subclasses and composed formulations, which must solve exactly as the
+formulation they copy; brute force over every plan of seeded random tiny instances. Every returned
+plan must pass the independent verifier, exact backends must hit the optimum, heuristics must never
+exceed it.
 """
 
 from __future__ import annotations
 
 import math
+import random
+import re
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 import pytest
 
 from taopdp.backends import BACKENDS, get_backend
-from taopdp.formulations import FORMULATIONS, get_formulation
+from taopdp.errors import UnsupportedError
+from taopdp.formulations import (
+    FORMULATIONS,
+    PAIR_ONCE,
+    REPEATABLE,
+    VERTEX_ONCE,
+    PairProfit,
+    RepeatedPairProfit,
+    Term,
+    VertexPrize,
+    compose,
+    get_formulation,
+)
 from taopdp.instance import UAV, Instance
 from taopdp.network import Edge, Node, RoadNetwork
 from taopdp.plan import SolutionStatus, SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
+from brute_force import brute_force_optimum
+from tiny_instances import random_instance
 
 B08 = 0.5 ** 0.8
+S34 = math.sqrt(34.0)
 
 
 def diamond(uavs, weights13: float = 2.0) -> Instance:
@@ -36,15 +57,15 @@ def diamond(uavs, weights13: float = 2.0) -> Instance:
     return Instance("diamond", net, tuple(uavs), w, decay=1000.0)
 
 
-def top_points(m: int, budget: float) -> Instance:
+def top_points(m: int, budget: float, decay: float = 900.0) -> Instance:
     """Complete graph on 1 (0,0) start, 2 (5,3) prize 10, 3 (5,-3) prize 10, 4 (5,0) prize 3,
-    5 (10,0) end; Euclidean lengths, speed 1."""
+    5 (10,0) end; Euclidean lengths, speed 1; c = ``decay``."""
     pts = {1: (0, 0), 2: (5, 3), 3: (5, -3), 4: (5, 0), 5: (10, 0)}
     nodes = tuple(Node(i, float(x), float(y)) for i, (x, y) in pts.items())
     edges = tuple(Edge(f"{a}-{b}", a, b, math.dist(pts[a], pts[b])) for a in pts for b in pts if a != b)
     net = RoadNetwork(nodes, edges, crs="xy")
     uavs = tuple(UAV(f"u{k}", 1, 5, 1.0, budget) for k in range(m))
-    return Instance("top5", net, uavs, (0.0,) * len(edges), prizes={2: 10.0, 3: 10.0, 4: 3.0})
+    return Instance("top5", net, uavs, (0.0,) * len(edges), prizes={2: 10.0, 3: 10.0, 4: 3.0}, decay=decay)
 
 
 one = [UAV("a", 1, 4, 1.0, 350.0)]
@@ -74,12 +95,18 @@ CASES = [
     ("top-2uav", "top", lambda: top_points(2, 12.0), 20.0),
     # budget 18: 1-2-4-3-5 = 2*sqrt(34) + 6 = 17.66 collects 23
     ("top-long", "top", lambda: top_points(1, 18.0), 23.0),
+    # TOP-DP, c = 20 s: a prize p reached at time a is worth p - p a / 20.
+    # budget 12: 1-2-5 (|12| = |25| = sqrt 34) gives 10 - sqrt(34)/2 = 7.08 > 1-4-5: 3 - 0.15 * 5 = 2.25
+    ("topdp-1uav", "top-dp", lambda: top_points(1, 12.0, decay=20.0), 10.0 - S34 / 2),
+    ("topdp-2uav", "top-dp", lambda: top_points(2, 12.0, decay=20.0), 20.0 - S34),
+    # budget 18: 1-2-4-3-5, arrivals s, s + 3, s + 6 (s = sqrt 34): 10 - s/2 + 3 - 0.15 (s + 3) + 10 - (s + 6)/2
+    ("topdp-long", "top-dp", lambda: top_points(1, 18.0, decay=20.0), 19.55 - 1.15 * S34),
 ]
 
 _infeasible_arc = lambda: diamond([UAV("a", 1, 4, 1.0, 150.0)])  # noqa: E731  shortest 1->4 is 200 s
 #: (case id, formulation, instance factory): no plan exists
 INFEASIBLE = [(f"infeasible-{f}", f, _infeasible_arc) for f in ("taop", "taop-dp", "otop-rv")] + [
-    ("infeasible-top", "top", lambda: top_points(1, 9.0)),   # start->end alone is 10 > 9
+    (f"infeasible-{f}", f, lambda: top_points(1, 9.0)) for f in ("top", "top-dp")   # start->end is 10 > 9
 ]
 
 
@@ -95,10 +122,21 @@ def test_every_backend_and_formulation_is_covered():
     for name in BACKENDS:
         backend = get_backend(name)
         assert backend.available(), f"backend {name} is not available in the test environment"
-        assert backend.formulations, name
-        assert set(backend.formulations) <= set(FORMULATIONS)
+        assert set(backend.formulations) == set(FORMULATIONS), f"{name} does not solve every formulation"
         for f in backend.formulations:
             assert (name, f) in covered, f"no test case for {name} × {f}"
+
+
+BACKEND_SOURCES = Path(__file__).resolve().parents[2] / "taopdp" / "backends"
+
+
+@pytest.mark.parametrize("source", sorted(BACKEND_SOURCES.rglob("*.py")), ids=lambda p: p.name)
+def test_no_backend_names_a_formulation(source):
+    """Backends read declarations: no formulation name or formulation class appears in their code."""
+    text = source.read_text()
+    for name, cls in FORMULATIONS.items():
+        assert f'"{name}"' not in text and f"'{name}'" not in text, f"{source.name} names formulation {name!r}"
+        assert not re.search(rf"\b{cls.__name__}\b", text), f"{source.name} refers to class {cls.__name__}"
 
 
 @pytest.mark.parametrize(("backend", "formulation", "make", "optimum"), backend_params(CASES))
@@ -182,3 +220,121 @@ def test_greedy_within_one_percent_on_sioux_taop_dp():
     opt = get_backend("enum").solve(inst, form).objective
     for seed in range(3):
         assert get_backend("greedy").solve(inst, form, SolveOptions(seed=seed)).objective >= 0.99 * opt
+
+
+# -- the declared seam: renamed subclasses, composed formulations, unsupported terms -------------
+
+def _renamed(name: str):
+    """``class Renamed(Shipped): name = "renamed-..."``, as docs/extending.md shows a user doing."""
+    cls = FORMULATIONS[name]
+    return type(f"Renamed{cls.__name__}", (cls,), {"name": f"renamed-{name}"})()
+
+
+def _tol(res) -> float:
+    # CP-SAT is optimal within 2 E of its integer time/weight resolution (see its docstring)
+    return 2 * res.info.get("error_bound", 0.0) + 1e-6
+
+
+def _check(backend: str, inst, form, optimum: float) -> None:
+    b = get_backend(backend)
+    res = b.solve(inst, form, SolveOptions(seed=1, time_limit=60))
+    assert res.plan is not None, res.message
+    verdict = verify_plan(inst, form, res.plan, res.objective)
+    assert verdict.ok, verdict.violations
+    assert res.formulation == form.name
+    if b.exact:
+        assert res.termination is TerminationCondition.OPTIMAL, res.message
+        assert res.objective == pytest.approx(optimum, abs=_tol(res))
+        assert res.bound >= optimum - _tol(res)
+    else:
+        assert res.objective <= optimum + 1e-9
+
+
+@pytest.mark.parametrize(("backend", "formulation", "make", "optimum"), backend_params(CASES))
+def test_renamed_subclass_solves_like_its_parent(backend, formulation, make, optimum):
+    """Following docs/extending.md literally (a subclass with a new name) changes nothing."""
+    _check(backend, make(), _renamed(formulation), optimum)
+
+
+#: composed formulations equal to shipped ones (same terms, no class)
+COMPOSED = {
+    "taop-dp": compose("my-dp", PairProfit(decay=True), sharing=PAIR_ONCE),
+    "taop": compose("my-taop", PairProfit(decay=False), sharing=PAIR_ONCE),
+    "otop-rv": compose("my-rv", RepeatedPairProfit(beta=0.8), sharing=REPEATABLE),
+    "top": compose("my-top", VertexPrize(decay=False), sharing=VERTEX_ONCE),
+    "top-dp": compose("my-top-dp", VertexPrize(decay=True), sharing=VERTEX_ONCE),
+}
+
+
+@pytest.mark.parametrize(("backend", "formulation", "make", "optimum"), backend_params(CASES))
+def test_composed_formulation_solves_like_the_shipped_one(backend, formulation, make, optimum):
+    _check(backend, make(), COMPOSED[formulation], optimum)
+
+
+@dataclass(frozen=True)
+class EdgeCount(Term):
+    """A term no backend knows: one point per traversed edge."""
+
+    def route_values(self, instance, walks):
+        return {uid: float(len(wk.edges)) for uid, wk in walks.items()}
+
+    def describe(self) -> str:
+        return "one point per edge"
+
+
+@pytest.mark.parametrize("backend", list(BACKENDS))
+def test_unknown_term_gives_a_clear_error(backend):
+    form = compose("edge-count", EdgeCount(), sharing=PAIR_ONCE)
+    with pytest.raises(UnsupportedError, match=r"EdgeCount.*backends that can: none"):
+        get_backend(backend).solve(diamond(one), form)
+
+
+# -- brute force over every plan of random tiny instances -----------------------------------------
+
+#: declarations checked against brute force: the shipped ones and term combinations
+RANDOM_FORMULATIONS = {
+    **{name: get_formulation(name) for name in FORMULATIONS},
+    "dp+prize": compose("dp+prize", PairProfit(decay=True), VertexPrize(decay=True), sharing=PAIR_ONCE),
+    "taop-rv": compose("taop-rv", PairProfit(decay=False), sharing=REPEATABLE),
+    "prize-rv": compose("prize-rv", VertexPrize(decay=False), sharing=REPEATABLE),
+}
+
+
+def _random_case(seed: int, node_based: bool):
+    rng = random.Random(seed)
+    inst = random_instance(rng, 5 if node_based else 6, 2, node_based=node_based)
+    if not inst.prizes:                          # arc instances: prizes too, for the mixed terms
+        inst = replace(inst, prizes={v: float(rng.randint(0, 5)) for v in inst.network.node_ids})
+    return inst
+
+
+@pytest.mark.parametrize("backend", [b for b in BACKENDS if get_backend(b).exact])
+@pytest.mark.parametrize("key", list(RANDOM_FORMULATIONS))
+def test_exact_backends_match_brute_force(backend, key):
+    """On 6 seeded random instances, every exact backend that accepts the declaration reaches the
+    optimum that brute force over all plans finds (or refuses it with a clear error)."""
+    form = RANDOM_FORMULATIONS[key]
+    b = get_backend(backend)
+    node = form.sharing.vertex_once and not form.sharing.pair_once
+    if b.unsupported(form.declare()) is not None:
+        with pytest.raises(UnsupportedError, match="backends that can"):
+            b.solve(_random_case(0, node), form)
+        return
+    for seed in range(6):
+        inst = _random_case(seed, node)
+        best = brute_force_optimum(inst, form)
+        res = b.solve(inst, form, SolveOptions(seed=0, time_limit=60))
+        if best is None:
+            assert res.plan is None and res.termination is TerminationCondition.INFEASIBLE, (seed, res.message)
+            continue
+        assert res.termination is TerminationCondition.OPTIMAL, (seed, res.message)
+        assert verify_plan(inst, form, res.plan, res.objective).ok, seed
+        assert res.objective == pytest.approx(best, abs=_tol(res)), seed
+        assert res.bound >= best - _tol(res), seed
+
+
+def test_every_declaration_has_an_exact_backend():
+    """Each declaration of the brute-force suite is solved exactly by at least two backends."""
+    for key, form in RANDOM_FORMULATIONS.items():
+        exact = [n for n in BACKENDS if get_backend(n).exact and get_backend(n).unsupported(form.declare()) is None]
+        assert len(exact) >= 2, (key, exact)
