@@ -13,9 +13,11 @@ from typing import Any
 
 _EXPORTS = {
     "run_policy": "taopdp.monitoring.driver",
-    "RunResult": "taopdp.monitoring.driver",
-    "FlightRecord": "taopdp.monitoring.driver",
-    "write_outputs": "taopdp.monitoring.driver",
+    "RunResult": "taopdp.monitoring.records",
+    "FlightRecord": "taopdp.monitoring.records",
+    "RunSetup": "taopdp.monitoring.setup",
+    "MonitoringState": "taopdp.monitoring.state",
+    "write_outputs": "taopdp.monitoring.outputs",
     "calibrate": "taopdp.monitoring.calibrate",
     "Calibration": "taopdp.monitoring.calibrate",
     "get_curve": "taopdp.monitoring.curves",

@@ -144,12 +144,13 @@ def run_cmd(
     fresh: Annotated[bool, typer.Option(help="ignore (overwrite) an existing checkpoint")] = False,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
 ) -> None:
-    """Algorithm 2: fly FLIGHTS flights with POLICY against DATASET; resumable (OUTPUT.checkpoint.json)."""
+    """Algorithm 2: fly FLIGHTS flights with POLICY against DATASET; resumable (OUTPUT.checkpoint.jsonl)."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from taopdp.instance import load_instance
-    from taopdp.monitoring.driver import output_paths, run_policy, write_outputs
+    from taopdp.monitoring.driver import run_policy
+    from taopdp.monitoring.outputs import output_paths, write_outputs
     from taopdp.monitoring.scenario import is_scenario_file, load_scenario
     from taopdp.plan import SolveOptions
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from taopdp.checkpoint import CheckpointError  # re-exported: defined beside the checkpoint file type
 from taopdp.errors import TaopdpError
 
 # One class for every dataset problem: the simulation layer's (a TaopdpError), re-exported here.
@@ -18,10 +19,6 @@ class PolicyError(TaopdpError):
 
 class ScenarioError(TaopdpError):
     """A scenario file (rerouting events, fixed sensors, external observations) is malformed."""
-
-
-class CheckpointError(TaopdpError):
-    """A checkpoint file belongs to a different run or cannot be read."""
 
 
 class RunError(TaopdpError):

@@ -17,7 +17,7 @@ import numpy as np
 if TYPE_CHECKING:
     from taopdp.instance import Instance
     from taopdp.monitoring.calibrate import Calibration
-    from taopdp.monitoring.driver import RunResult
+    from taopdp.monitoring.records import RunResult
 
 UAV_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown")
 

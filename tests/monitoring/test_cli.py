@@ -42,7 +42,7 @@ def test_run_scenario_with_plots(app, tmp_path):
     assert len(data["flights"]) == 2 and data["flights"][0]["event"]["vertex"] == 21
     for name in ("rr-mae-interval.csv", "rr-mae-edge.csv", "rr-routes.png", "rr-mae.png"):
         assert (tmp_path / name).stat().st_size > 0
-    assert not (tmp_path / "rr.checkpoint.json").exists()  # removed after a complete run
+    assert not (tmp_path / "rr.checkpoint.jsonl").exists()  # removed after a complete run
 
 
 def test_calibrate_then_run_with_curve(app, tmp_path):

@@ -13,10 +13,12 @@ import numpy as np
 import pytest
 
 from taopdp.formulations.base import walk
-from taopdp.monitoring.driver import coverage_mask, run_policy, write_outputs
+from taopdp.monitoring.driver import run_policy
 from taopdp.monitoring.errors import CheckpointError, DatasetError, PolicyError, RunError, ScenarioError
+from taopdp.monitoring.outputs import write_outputs
 from taopdp.monitoring.rerouting import RendezvousChange, cut_route
 from taopdp.monitoring.scenario import ExternalObservation, load_scenario
+from taopdp.monitoring.setup import coverage_mask
 from taopdp.plan import Route
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "instances" / "scenarios"
@@ -25,6 +27,11 @@ SIOUX_GV = SCENARIOS.parent / "sioux-gv.json"
 
 def _pairs(net, vertices):
     return {net.pair_id[net.edge_index(a, b)] for a, b in pairwise(vertices)}
+
+
+def _recorded(ck):
+    """Flight records in a checkpoint file (the first line is the header)."""
+    return len(ck.read_text().splitlines()) - 1
 
 
 def _uniform_gt(instance, make_gt, flow=10.0, n=12):
@@ -85,7 +92,7 @@ def test_resume_after_interruption_equals_uninterrupted(sioux_gv, sioux_gt, tmp_
     ev = [RendezvousChange(4 * 1800.0 + 300.0, "uav2", 20)]  # a split flight inside the run
     kw = dict(flights=6, coverage=0.25, seed=1, backend="enum", events=ev)
     full = run_policy(sioux_gv, sioux_gt, policy, **kw)
-    ck = tmp_path / "run.checkpoint.json"
+    ck = tmp_path / "run.checkpoint.jsonl"
 
     def interrupt(rec, legs_done):
         if rec.index == 2:
@@ -93,7 +100,7 @@ def test_resume_after_interruption_equals_uninterrupted(sioux_gv, sioux_gt, tmp_
 
     with pytest.raises(KeyboardInterrupt):
         run_policy(sioux_gv, sioux_gt, policy, **kw, checkpoint=ck, on_flight=interrupt)
-    assert len(json.loads(ck.read_text())["flights"]) == 3
+    assert _recorded(ck) == 3
     resumed = run_policy(sioux_gv, sioux_gt, policy, **kw, checkpoint=ck)
     assert resumed.replayed == 3
     assert resumed.comparable() == full.comparable()
@@ -118,10 +125,10 @@ run_policy(inst, gt, "ours", flights=5, seed=2, backend="enum", checkpoint=sys.a
 
 def test_killed_process_resumes(sioux_gv, sioux_gt, tmp_path):
     """SIGKILL after flight 2 (no cleanup at all), then resume in this process."""
-    ck = tmp_path / "kill.checkpoint.json"
+    ck = tmp_path / "kill.checkpoint.jsonl"
     proc = subprocess.run([sys.executable, "-c", KILL_SCRIPT, str(SIOUX_GV), str(ck), "1"], timeout=120)
     assert proc.returncode == -signal.SIGKILL
-    assert len(json.loads(ck.read_text())["flights"]) == 2
+    assert _recorded(ck) == 2
     resumed = run_policy(sioux_gv, sioux_gt, "ours", flights=5, seed=2, backend="enum", checkpoint=ck)
     full = run_policy(sioux_gv, sioux_gt, "ours", flights=5, seed=2, backend="enum")
     assert resumed.replayed == 2 and resumed.comparable() == full.comparable()
