@@ -42,7 +42,22 @@ class Plan:
 
     @classmethod
     def from_dict(cls, d: dict[str, list[int]]) -> Plan:
-        return cls(tuple(Route(k, tuple(int(v) for v in vs)) for k, vs in d.items()))
+        """Plan from ``{uav: [vertex, ...]}``; ``ValueError`` names the first bad entry.
+
+        Vertex ids must be integers as written (``22``, not ``22.9``, ``22.0`` or ``"22"``):
+        nothing is rounded or converted, so a plan is checked as it was written.
+        """
+        if not isinstance(d, dict):
+            raise ValueError(f"plan must map UAV ids to vertex lists, got {type(d).__name__}")
+        routes = []
+        for uav, vs in d.items():
+            if not isinstance(vs, list | tuple):
+                raise ValueError(f"UAV {uav!r}: route must be a list of vertex ids, got {vs!r}")
+            for pos, v in enumerate(vs):
+                if isinstance(v, bool) or not isinstance(v, int):
+                    raise ValueError(f"UAV {uav!r}: vertex {pos} is {v!r}, not an integer vertex id")
+            routes.append(Route(str(uav), tuple(vs)))
+        return cls(tuple(routes))
 
 
 class TerminationCondition(enum.Enum):

@@ -4,6 +4,7 @@ call."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from taopdp.backends import get_backend
@@ -62,11 +63,22 @@ def verify_result_file(instance: str | Path, result: str | Path, *, formulation:
         raise TaopdpError(f"{src}: not valid JSON ({exc})") from None
     if not isinstance(data, dict) or not isinstance(data.get("plan"), dict):
         raise TaopdpError(f"{src}: plan: required object mapping UAV id to vertex list is missing")
-    name = formulation or data.get("formulation") or "taop-dp"
+    recorded = data.get("formulation")
+    if recorded is not None and not isinstance(recorded, str):
+        raise TaopdpError(f"{src}: formulation: must be a formulation name, got {recorded!r}")
+    name = formulation or recorded or "taop-dp"
     form = _formulation(name, beta)
     try:
         plan = Plan.from_dict(data["plan"])
     except (TypeError, ValueError) as exc:
-        raise TaopdpError(f"{src}: plan: vertex lists must hold integers ({exc})") from None
+        raise TaopdpError(f"{src}: plan: {exc}") from None
     claimed = data.get("objective")
-    return verify_plan(inst, form, plan, claimed if isinstance(claimed, (int, float)) else None), name
+    if claimed is not None and (isinstance(claimed, bool) or not isinstance(claimed, int | float)
+                                or not math.isfinite(claimed)):
+        raise TaopdpError(f"{src}: objective: must be a finite number or null, got {claimed!r}")
+    verdict = verify_plan(inst, form, plan, claimed)
+    if recorded is not None and recorded != name:
+        verdict.notes.append(f"the result file was solved as {recorded!r}; verified against {name!r}")
+    if claimed is None:
+        verdict.notes.append("the result file claims no objective; only feasibility was checked")
+    return verdict, name

@@ -21,6 +21,7 @@ class Verdict:
 
     violations: list[str] = field(default_factory=list)
     objective: float | None = None
+    notes: list[str] = field(default_factory=list)   # facts worth telling that are no violation
 
     @property
     def ok(self) -> bool:
