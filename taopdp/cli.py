@@ -25,13 +25,17 @@ class CliError(TaopdpError):
     """A bad command-line value."""
 
 
+#: Help of every instance argument: a path, or a name that :func:`taopdp.library.resolve` finds.
+INSTANCE_HELP = "instance JSON file, or the name of a shipped instance (`taopdp instances`)"
+
+
 def _fail_on(exc: Exception) -> None:
     raise CliError(str(exc)) from None
 
 
 @app.command()
 def solve(
-    instance: Annotated[Path, typer.Argument(help="instance JSON file")],
+    instance: Annotated[Path, typer.Argument(help=INSTANCE_HELP)],
     formulation: Annotated[str, typer.Option("--formulation", "-f", help="taop-dp, taop, otop-rv, top")] = "taop-dp",
     backend: Annotated[str, typer.Option("--backend", "-b", help="highs, cpsat, enum, greedy, pyomo:NAME")] = "enum",
     time_limit: Annotated[float | None, typer.Option(help="seconds")] = None,
@@ -45,11 +49,12 @@ def solve(
     verbose: Annotated[bool, typer.Option(help="stream the solver log")] = False,
 ) -> None:
     """Solve one flight of INSTANCE and print the plan (objective re-evaluated, plan verified)."""
+    from taopdp.library import resolve
     from taopdp.solve import solve_instance
 
     if export_model is not None and export_model.suffix not in (".lp", ".mps"):
         raise CliError(f"--export-model: file must end in .lp or .mps, got {str(export_model)!r}")
-    result, verdict = solve_instance(instance, formulation=formulation, backend=backend,
+    result, verdict = solve_instance(resolve(instance), formulation=formulation, backend=backend,
                                      time_limit=time_limit, gap=gap, threads=threads, seed=seed,
                                      beta=beta, model_variant=model_variant,
                                      export_model=str(export_model) if export_model else None,
@@ -89,15 +94,16 @@ def _print_result(result, verdict) -> None:
 
 @app.command()
 def verify(
-    instance: Annotated[Path, typer.Argument(help="instance JSON file")],
+    instance: Annotated[Path, typer.Argument(help=INSTANCE_HELP)],
     result: Annotated[Path, typer.Argument(help="result JSON written by `taopdp solve --output`")],
     formulation: Annotated[str | None, typer.Option(help="override the result's formulation")] = None,
     beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta")] = 0.8,
 ) -> None:
     """Check a plan independently of any backend; exit 1 and list every violation if infeasible."""
+    from taopdp.library import resolve
     from taopdp.solve import verify_result_file
 
-    verdict, name = verify_result_file(instance, result, formulation=formulation, beta=beta)
+    verdict, name = verify_result_file(resolve(instance), result, formulation=formulation, beta=beta)
     if verdict.ok:
         console.print(f"OK: plan is feasible for {name}; objective {verdict.objective:.6f}")
         return
@@ -126,7 +132,7 @@ def import_tntp(
     name: Annotated[str | None, typer.Option(help="instance name")] = None,
 ) -> None:
     """Build an instance from any TNTP network (units of the known networks are applied)."""
-    from taopdp.builders import instance_from_tntp_dir
+    from taopdp.importers import instance_from_tntp_dir
     from taopdp.instance import save_instance
 
     overrides = {k: v for k, v in (("crs", crs), ("coord_unit", coord_unit), ("length_unit", length_unit))
@@ -138,6 +144,17 @@ def import_tntp(
     console.print(f"{output}: {len(inst.network.nodes)} nodes, {inst.network.n_edges} edges "
                   f"({min(lens):,.1f}–{max(lens):,.1f} m), UAVs "
                   + ", ".join(f"{u.id} {u.start}→{u.end}" for u in inst.uavs))
+
+
+@app.command()
+def instances() -> None:
+    """List the shipped instances; any command that takes an instance file also takes their names."""
+    from taopdp.library import entries
+
+    table = Table("name", "nodes", "edges", "UAVs", "description")
+    for e in entries():
+        table.add_row(e.name, str(e.nodes), str(e.edges), str(e.uavs), e.description)
+    console.print(table)
 
 
 @app.command()

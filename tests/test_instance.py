@@ -9,8 +9,8 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from taopdp.builders import instance_from_chao, sioux_falls, sioux_falls_gv
 from taopdp.errors import InstanceError
+from taopdp.importers import instance_from_chao
 from taopdp.instance import (
     UAV,
     GVSchedule,
@@ -19,6 +19,7 @@ from taopdp.instance import (
     load_instance,
     save_instance,
 )
+from taopdp.presets import sioux_falls, sioux_falls_gv
 
 ROOT = Path(__file__).resolve().parent.parent
 SCHEMA_FILE = ROOT / "taopdp" / "schemas" / "instance-v1.schema.json"

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from taopdp.builders import lanes_from_capacity, network_from_tntp
 from taopdp.errors import InstanceError
+from taopdp.importers import lanes_from_capacity, network_from_tntp
 from taopdp.network import EARTH_RADIUS_M, Edge, Node, RoadNetwork, great_circle_m
 
 SIOUX = Path(__file__).resolve().parent.parent / "data" / "tntp" / "SiouxFalls"

@@ -12,9 +12,11 @@ import jsonschema
 import numpy as np
 import pytest
 
-from taopdp.builders import (
+from taopdp.errors import InstanceError
+from taopdp.formulations import get_formulation
+from taopdp.graph import shortest_lengths
+from taopdp.importers import (
     KNOWN_TNTP,
-    PAPER_SPEED,
     far_apart_pair,
     find_tntp_files,
     instance_from_chao,
@@ -22,13 +24,11 @@ from taopdp.builders import (
     instance_from_tntp_dir,
     network_from_tntp,
     parse_uavs,
-    shortest_lengths,
-    sioux_falls,
 )
-from taopdp.errors import InstanceError
-from taopdp.formulations import get_formulation
 from taopdp.instance import instance_from_dict, instance_to_dict, load_instance
+from taopdp.paper import PAPER_SPEED
 from taopdp.plan import Plan, Route
+from taopdp.presets import sioux_falls
 from taopdp.readers import detect_format, read_op, read_orienteering, read_top
 from taopdp.verify import verify_plan
 

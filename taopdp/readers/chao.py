@@ -16,8 +16,9 @@ rounded: double-precision ``hypot``. A route is feasible when its length is ``<=
 published values need a route whose length is exactly ``tmax`` (see the benchmark SOURCE.md),
 so any check must allow float noise at equality (:data:`taopdp.formulations.base.BUDGET_TOL`).
 
-The reader returns plain data (:class:`OrienteeringData`); ``taopdp.builders.instance_from_chao``
-turns it into an :class:`~taopdp.instance.Instance`.
+``parse_*`` functions turn a file's text into plain data (:class:`OrienteeringData`), ``read_*``
+functions read a file and parse it; :func:`taopdp.importers.instance_from_chao` turns the data
+into an :class:`~taopdp.instance.Instance`.
 """
 
 from __future__ import annotations
@@ -63,15 +64,19 @@ class OrienteeringData:
                    and self.distance(self.start, i) + self.distance(i, self.end) <= self.tmax + tol)
 
 
-def _lines(path: Path) -> list[tuple[int, list[str]]]:
-    """Non-blank lines as ``(line_number, fields)``."""
+def _read(path: Path) -> str:
+    """Text of ``path``; :class:`InstanceError` when it is missing or unreadable."""
     src = str(path)
     if not path.is_file():
         raise InstanceError(src, "", "file not found" if not path.exists() else "not a regular file")
     try:
-        text = path.read_text()
+        return path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise InstanceError(src, "", f"cannot read file ({exc.__class__.__name__})") from None
+
+
+def _lines(text: str, src: str) -> list[tuple[int, list[str]]]:
+    """Non-blank lines as ``(line_number, fields)``."""
     rows = [(no, raw.split()) for no, raw in enumerate(text.splitlines(), 1) if raw.strip()]
     if not rows:
         raise InstanceError(src, "", "empty file (expected an orienteering instance)")
@@ -113,23 +118,27 @@ def _points(src: str, rows: list[tuple[int, list[str]]]) -> tuple[tuple[float, f
     return tuple(pts)
 
 
-def detect_format(path: str | Path) -> str:
-    """``"top"`` if the file starts with an ``n N`` line, ``"op"`` if with two numbers."""
-    path = Path(path)
-    no, first = _lines(path)[0]
+def _detect(rows: list[tuple[int, list[str]]], src: str) -> str:
+    no, first = rows[0]
     if first and first[0].lower() == "n":
         return "top"
     if len(first) == 2:
         return "op"
-    raise InstanceError(str(path), f"line {no}",
+    raise InstanceError(src, f"line {no}",
                         f"unrecognised header {' '.join(first)!r} (expected 'n N' (TOP) or 'Tmax P' (OP))")
 
 
-def read_top(path: str | Path) -> OrienteeringData:
-    """Read a Chao et al. TOP file (header ``n N`` / ``m M`` / ``tmax T``; start first, end last)."""
+def detect_format(path: str | Path) -> str:
+    """``"top"`` if the file starts with an ``n N`` line, ``"op"`` if with two numbers."""
     path = Path(path)
-    src = str(path)
-    rows = _lines(path)
+    return _detect(_lines(_read(path), str(path)), str(path))
+
+
+def parse_top(text: str, name: str = "top", src: str = "<text>") -> OrienteeringData:
+    """A Chao et al. TOP instance from its text (header ``n N`` / ``m M`` / ``tmax T``; start
+    first, end last). ``name`` becomes :attr:`OrienteeringData.name`; ``src`` names the file in
+    error messages."""
+    rows = _lines(text, src)
     if len(rows) < 3:
         raise InstanceError(src, "header",
                             f"expected 3 header lines 'n N', 'm M', 'tmax T', got {len(rows)} line(s)")
@@ -147,14 +156,13 @@ def read_top(path: str | Path) -> OrienteeringData:
     pts = _points(src, rows[3:])
     if len(pts) != n:
         raise InstanceError(src, "n", f"header says {n} points, file has {len(pts)} point lines")
-    return OrienteeringData(path.stem, "top", pts, m, tmax, 0, n - 1)
+    return OrienteeringData(name, "top", pts, m, tmax, 0, n - 1)
 
 
-def read_op(path: str | Path) -> OrienteeringData:
-    """Read a Tsiligirides OP file (header ``Tmax P``; start first, end second)."""
-    path = Path(path)
-    src = str(path)
-    rows = _lines(path)
+def parse_op(text: str, name: str = "op", src: str = "<text>") -> OrienteeringData:
+    """A Tsiligirides OP instance from its text (header ``Tmax P``; start first, end second);
+    ``name`` and ``src`` as in :func:`parse_top`."""
+    rows = _lines(text, src)
     no, head = rows[0]
     if len(head) != 2:
         raise InstanceError(src, f"line {no}", f"expected header line 'Tmax P', got {' '.join(head)!r}")
@@ -165,14 +173,36 @@ def read_op(path: str | Path) -> OrienteeringData:
     pts = _points(src, rows[1:])
     if len(pts) < 2:
         raise InstanceError(src, "points", f"need at least a start and an end point, got {len(pts)}")
-    return OrienteeringData(path.stem, "op", pts, paths, tmax, 0, 1)
+    return OrienteeringData(name, "op", pts, paths, tmax, 0, 1)
+
+
+def parse_orienteering(text: str, fmt: str | None = None, name: str = "instance",
+                       src: str = "<text>") -> OrienteeringData:
+    """A TOP or OP instance from its text; ``fmt`` is ``"top"``, ``"op"`` or ``None`` (detect it
+    from the header); ``name`` and ``src`` as in :func:`parse_top`."""
+    fmt = fmt or _detect(_lines(text, src), src)
+    if fmt == "top":
+        return parse_top(text, name, src)
+    if fmt == "op":
+        return parse_op(text, name, src)
+    raise InstanceError(src, "format", f"expected 'top' or 'op', got {fmt!r}")
+
+
+def read_top(path: str | Path) -> OrienteeringData:
+    """Read a Chao et al. TOP file (see :func:`parse_top`); the name is the file name without
+    ``.txt``."""
+    path = Path(path)
+    return parse_top(_read(path), path.stem, str(path))
+
+
+def read_op(path: str | Path) -> OrienteeringData:
+    """Read a Tsiligirides OP file (see :func:`parse_op`); the name is the file name without
+    ``.txt``."""
+    path = Path(path)
+    return parse_op(_read(path), path.stem, str(path))
 
 
 def read_orienteering(path: str | Path, fmt: str | None = None) -> OrienteeringData:
-    """Read a TOP or OP file; ``fmt`` is ``"top"``, ``"op"`` or ``None`` (detect from the header)."""
-    fmt = fmt or detect_format(path)
-    if fmt == "top":
-        return read_top(path)
-    if fmt == "op":
-        return read_op(path)
-    raise InstanceError(str(path), "format", f"expected 'top' or 'op', got {fmt!r}")
+    """Read a TOP or OP file (see :func:`parse_orienteering`)."""
+    path = Path(path)
+    return parse_orienteering(_read(path), fmt, path.stem, str(path))

@@ -25,11 +25,10 @@ import numpy as np
 
 from taopdp.errors import TaopdpError
 from taopdp.network import RoadNetwork
+from taopdp.resources import data_path
 
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
-DAILY_PROFILE_FILE = DATA_DIR / "demand_profile_daily.csv"
-REPO_ROOT = Path(__file__).resolve().parent.parent.parent
-SIOUX_TRIPS = REPO_ROOT / "data" / "tntp" / "SiouxFalls" / "SiouxFalls_trips.tntp"
+DAILY_PROFILE_FILE = data_path("demand_profile_daily.csv")
+SIOUX_TRIPS = data_path("tntp", "SiouxFalls", "SiouxFalls_trips.tntp")
 
 #: Uniform speed limit (m/s), 50 km/h: TNTP free-flow times do not match the coordinates.
 DEFAULT_SPEED = 50 / 3.6

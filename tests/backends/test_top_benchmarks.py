@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from taopdp.backends import get_backend
-from taopdp.builders import instance_from_chao
 from taopdp.formulations import get_formulation
+from taopdp.importers import instance_from_chao
 from taopdp.plan import SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
 

@@ -1,0 +1,40 @@
+"""Graph algorithms shared by builders and backends."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from taopdp.network import RoadNetwork
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
+
+
+def _csgraph(net: RoadNetwork) -> tuple[tuple[int, ...], csr_matrix]:
+    """``(node ids, sparse matrix)``: ``matrix[a, b]`` is the length (m) of the edge from
+    ``ids[a]`` to ``ids[b]``."""
+    from scipy.sparse import csr_matrix
+
+    ids = net.node_ids
+    pos = {v: k for k, v in enumerate(ids)}
+    # zero-length edges would vanish from a sparse matrix: give them a tiny positive length
+    data = [max(e.length, 1e-9) for e in net.edges]
+    g = csr_matrix((data, ([pos[e.tail] for e in net.edges], [pos[e.head] for e in net.edges])),
+                   shape=(len(ids), len(ids)))
+    return ids, g
+
+
+def shortest_lengths(net: RoadNetwork, sources: Sequence[int] | np.ndarray | None = None,
+                     ) -> tuple[tuple[int, ...], np.ndarray]:
+    """Shortest path lengths (m) along directed edges: ``(node ids, matrix)`` with
+    ``matrix[a, b]`` the length from ``ids[a]`` to ``ids[b]`` (``inf`` if unreachable).
+
+    ``sources``: positions (into ``ids``) of the rows to compute; all rows by default.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    ids, g = _csgraph(net)
+    return ids, dijkstra(g, directed=True, indices=sources)
