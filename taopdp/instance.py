@@ -111,6 +111,23 @@ class Instance:
         """``d_ij = w_ij / c`` (eq. 1)."""
         return tuple(w / self.decay for w in self.weights)
 
+    @cached_property
+    def pair_weights(self) -> tuple[float, ...]:
+        """``w_ij + w_ji`` per edge (i, j), with ``w_ji = 0`` when (j, i) is not an edge (eq. 1)."""
+        rev = self.network.reverse
+        return tuple(w + (self.weights[r] if r is not None else 0.0) for w, r in zip(self.weights, rev, strict=True))
+
+    @cached_property
+    def pair_decays(self) -> tuple[float, ...]:
+        """``d_ij + d_ji`` per edge (i, j), as :attr:`pair_weights` (eq. 1)."""
+        d, rev = self.decay_ratios, self.network.reverse
+        return tuple(x + (d[r] if r is not None else 0.0) for x, r in zip(d, rev, strict=True))
+
+    @cached_property
+    def depots(self) -> frozenset[int]:
+        """Vertices that are some UAV's start or end (every plan visits them)."""
+        return frozenset(v for u in self.uavs for v in (u.start, u.end))
+
     def with_weights(self, weights) -> Instance:
         return replace(self, weights=tuple(float(w) for w in weights))
 
@@ -294,6 +311,29 @@ def _show(v: Any) -> str:
     return f"{kind} {s}"
 
 
+#: Largest objective magnitude accepted: far below the float overflow, so that every backend's sums
+#: and scalings (CP-SAT multiplies by 1e4–1e6) stay finite and exact to ~1e-9 relative.
+MAX_OBJECTIVE = 1e15
+
+
+def _check_objective_range(r: _Reader, weights: list[float], prizes: dict[int, float], decay: float,
+                           uavs: list[UAV]) -> None:
+    """Refuse weights / prizes whose objective could overflow or lose all precision.
+
+    Bound on |objective|: every UAV collects at most Σ (w_ij + w_ji) (1 + T/c) over the edges
+    plus Σ p_i (1 + T/c) over the vertices (eq. 1 and the node prizes with decay).
+    """
+    t_max = max((u.budget for u in uavs), default=0.0)
+    factor = max(len(uavs), 1) * 2.0 * (1.0 + t_max / decay)
+    for field_name, values in (("weights", weights), ("prizes", list(prizes.values()))):
+        total = sum(values)                     # inf, not OverflowError (as math.fsum raises)
+        total = total * factor if total else 0.0
+        if not total <= MAX_OBJECTIVE:          # also catches inf and nan
+            big = max(values)
+            r.fail(field_name, f"values too large: the objective could reach {total:.3g} "
+                               f"(largest value {big:.6g}; limit {MAX_OBJECTIVE:.0e}); rescale them")
+
+
 def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
     """Build an :class:`Instance` from the JSON structure, validating every field."""
     r = _Reader(src)
@@ -433,6 +473,7 @@ def instance_from_dict(data: Any, src: str = "<dict>") -> Instance:
         offset = r.num(gd.get("offset", 0.0), f"{w}.offset", nonneg=True)
         schedules.append(GVSchedule(uid, tuple(cycle), period, offset))
 
+    _check_objective_range(r, weights, prizes, decay, uavs)
     return Instance(name=name, network=network, uavs=tuple(uavs), weights=tuple(weights),
                     decay=decay, prizes=prizes, gv_schedules=tuple(schedules),
                     description=description)
