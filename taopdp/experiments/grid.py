@@ -3,9 +3,9 @@
 Every run is :func:`taopdp.monitoring.driver.run_policy` for one :class:`~taopdp.experiments.spec.RunSpec`.
 Its result row (MAE, timings, per-flight / per-interval / per-edge MAE) is cached on disk under the
 run key — a hash of everything the run depends on: instance, ground-truth content, policy with its
-parameters, coverage, seed, backend, flights, start — one small JSON file per finished run, written
-atomically by the client as each run completes. A re-run, or a grid interrupted and started again,
-only executes the runs whose file is missing.
+parameters, coverage, seed, backend, flights, start — one JSON line per finished run in the cache's
+:class:`~taopdp.checkpoint.Checkpoint` file, appended by the client as each run completes. A re-run,
+or a grid interrupted and started again, only executes the runs whose row is missing.
 
 The instance and the ground truth are sent to the workers once (``client.scatter(...,
 broadcast=True)``) and every task refers to them, so a task carries only its small ``RunSpec``.
@@ -28,13 +28,15 @@ from typing import Any
 
 import numpy as np
 
+from taopdp.checkpoint import Checkpoint
 from taopdp.errors import TaopdpError
 from taopdp.experiments.spec import RunSpec, SpecError
-from taopdp.instance import Instance, atomic_write_text, instance_to_dict
+from taopdp.instance import Instance, instance_to_dict
 
 log = logging.getLogger("taopdp.experiments")
 
 ROW_FORMAT = "taopdp-grid-run"
+CACHE_FORMAT = "taopdp-grid-cache"
 #: Bump when the meaning of a cached row changes (invalidates every cache).
 KEY_VERSION = 1
 
@@ -75,36 +77,48 @@ def run_key(run: RunSpec, instance_hash: str, dataset_hash: str, policy_dict: di
 
 
 class ResultCache:
-    """One ``KEY.json`` file per finished run in ``directory`` (created on first write)."""
+    """The result rows of finished runs: ``runs.jsonl`` in ``directory`` (created on first write).
+
+    One :class:`~taopdp.checkpoint.Checkpoint` line per run, appended and fsynced when the run's
+    result arrives; a torn last line (the client killed mid-write) is dropped, so that run is
+    repeated. The file's header holds :data:`ROW_FORMAT` and :data:`KEY_VERSION`; run keys make
+    the rows of any number of grids share one cache.
+    """
 
     def __init__(self, directory: str | Path) -> None:
         self.directory = Path(directory)
+        self._log = Checkpoint(
+            self.directory / "runs.jsonl", CACHE_FORMAT, {"row_format": ROW_FORMAT, "key_version": KEY_VERSION}
+        )
+        self._rows: dict[str, dict[str, Any]] | None = None
 
-    def path(self, key: str) -> Path:
-        return self.directory / f"{key}.json"
+    @property
+    def file(self) -> Path:
+        return self._log.path
+
+    def _loaded(self) -> dict[str, dict[str, Any]]:
+        if self._rows is None:
+            self._rows = {}
+            for row in self._log.replay():
+                if row.get("format") != ROW_FORMAT or not isinstance(row.get("key"), str):
+                    log.warning("ignoring a line of %s: not a result row", self.file)
+                    continue
+                self._rows[row["key"]] = row
+        return self._rows
 
     def get(self, key: str) -> dict[str, Any] | None:
-        p = self.path(key)
-        try:
-            row = json.loads(p.read_text())
-        except FileNotFoundError:
-            return None
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            log.warning("ignoring unreadable cache file %s (%s); the run is repeated", p, exc)
-            return None
-        if not isinstance(row, dict) or row.get("format") != ROW_FORMAT or row.get("key") != key:
-            log.warning("ignoring cache file %s: not a result row of this run", p)
-            return None
-        return row
+        return self._loaded().get(key)
 
     def put(self, key: str, row: dict[str, Any]) -> None:
-        atomic_write_text(self.path(key), json.dumps(row) + "\n")
+        row = {**row, "key": key}
+        self._log.append(row)
+        self._loaded()[key] = row
 
     def __contains__(self, key: str) -> bool:
-        return self.get(key) is not None
+        return key in self._loaded()
 
     def keys(self) -> list[str]:
-        return sorted(p.stem for p in self.directory.glob("*.json")) if self.directory.is_dir() else []
+        return sorted(self._loaded())
 
 
 # ---------------------------------------------------------------------------------------------

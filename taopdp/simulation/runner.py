@@ -4,9 +4,11 @@ The run is split into segments of ``checkpoint_hours`` simulated hours. Each seg
 (fresh, or from the saved state of the previous segment), inserts the segment's trips through
 libsumo (routes drawn from the route mix), steps to the segment's end in 10-minute chunks (cheap:
 no per-edge getters; the measurements come from SUMO's edgeData output), saves the state, and
-closes SUMO. A resumed run therefore executes exactly the code path of an uninterrupted one, and
-after every segment the dataset recorded so far is written (``metadata.complete = false`` until the
-end). Only one libsumo simulation can run per process: start runs in a separate process
+closes SUMO. A resumed run therefore executes exactly the code path of an uninterrupted one. After
+every segment one line (the segment and its 10-minute records) is appended to the work directory's
+``run.jsonl`` (a :class:`~taopdp.checkpoint.Checkpoint` keyed by :meth:`RunConfig.run_key`) and the
+dataset recorded so far is written (``metadata.complete = false`` until the end). Only one libsumo
+simulation can run per process: start runs in a separate process
 (:func:`run_cli_subprocess`) where other code runs in the same interpreter.
 """
 
@@ -28,8 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
+from taopdp.checkpoint import Checkpoint, CheckpointError
 from taopdp.errors import TaopdpError
-from taopdp.instance import Instance, atomic_write_text, load_instance
+from taopdp.instance import Instance, load_instance
 from taopdp.simulation.assignment import TELEPORT, VTYPE_XML, dua_route_mix
 from taopdp.simulation.dataset import GroundTruth, network_hash, save_ground_truth
 from taopdp.simulation.demand import (
@@ -55,6 +58,7 @@ from taopdp.simulation.sumo_env import (
 log = logging.getLogger("taopdp.simulation")
 
 INTERVAL = 600.0
+CHECKPOINT_FORMAT = "taopdp-simulation-checkpoint"
 FLOW_DEFINITION = ("entered + departed (vehicles entering the edge from another edge plus vehicles "
                    "inserted on it)")
 
@@ -319,18 +323,27 @@ def diagnose(records: list[dict], hourly_trips: float, *, static: bool = True) -
     return warnings
 
 
-class _Progress:
-    def __init__(self, path: Path):
-        self.path = path
-
-    def load(self) -> dict | None:
+def _saved_state(store: Checkpoint, work: Path, resume: bool, report: Callable[[str], None]) -> dict:
+    """Segments, 10-minute records and wall time of the saved run (``--resume``), else a fresh start
+    (the work directory's old states, edgeData files and checkpoint are removed)."""
+    lines: list[dict] = []
+    if resume:
         try:
-            return json.loads(self.path.read_text())
-        except (OSError, json.JSONDecodeError):
-            return None
-
-    def save(self, data: dict) -> None:
-        atomic_write_text(self.path, json.dumps(data, indent=1) + "\n")
+            lines = store.replay()
+        except CheckpointError as exc:
+            raise SimulationError(f"cannot resume: {exc}") from None
+        if not lines:
+            report(f"no saved run in {work}; starting from the beginning")
+    if not lines:
+        store.discard()
+        for f in list(work.glob("edgedata_*.xml")) + list(work.glob("state_*.xml.gz")):
+            f.unlink()
+    state = {"segments": [], "records": [], "wall_time_s": 0.0}
+    for line in lines:
+        state["segments"].append(line["segment"])
+        state["records"].extend(line["records"])
+        state["wall_time_s"] = round(state["wall_time_s"] + line["segment"]["wall_time_s"], 2)
+    return state
 
 
 def run_simulation(config: RunConfig, *, resume: bool = False,
@@ -347,19 +360,9 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
     work = config.work_dir
     inst_edges = tuple(e.id for e in prep.instance.network.edges)
     rows = {prep.sumo_net.edge_map[e]: k for k, e in enumerate(inst_edges)}
-    store = _Progress(work / "run.json")
-    key = config.run_key()
-    state = store.load() if resume else None
-    if resume and state is None:
-        report(f"no saved run in {work}; starting from the beginning")
-    if state is not None and state.get("key") != key:
-        raise SimulationError(f"cannot resume: the run in {work} used different settings (run key "
-                              f"{state.get('key')} vs {key}); rerun without --resume or use another "
-                              "--workdir")
-    if state is None:
-        for f in list(work.glob("edgedata_*.xml")) + list(work.glob("state_*.xml.gz")):
-            f.unlink()
-        state = {"key": key, "segments": [], "records": [], "wall_time_s": 0.0}
+    store = Checkpoint(work / "run.jsonl", CHECKPOINT_FORMAT, {"run_key": config.run_key()},
+                       remedy="rerun without --resume or use another --workdir")
+    state = _saved_state(store, work, resume, report)
     done_until = state["segments"][-1]["end"] if state["segments"] else 0.0
     if done_until > config.end + 1e-6:
         raise SimulationError(f"the saved run in {work} already covers {done_until / 3600:g} h, "
@@ -375,6 +378,7 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
     gt = None
     for begin, end in todo:
         seg_wall = time.perf_counter()
+        first_record = len(state["records"])
         tag = f"{int(begin):07d}"
         additional, edgedata = write_additional(work, begin, end, config.warmup, tag)
         prev_state = work / state["segments"][-1]["state"] if state["segments"] else None
@@ -439,7 +443,7 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
                "wall_time_s": round(time.perf_counter() - seg_wall, 2)}
         state["segments"].append(seg)
         state["wall_time_s"] = round(state["wall_time_s"] + seg["wall_time_s"], 2)
-        store.save(state)
+        store.append({"segment": seg, "records": state["records"][first_record:]})
         # keep the two newest states (the newest resumes; one spare)
         for old in sorted(work.glob("state_*.xml.gz"))[:-2]:
             old.unlink()

@@ -74,7 +74,7 @@ def test_dask_table_equals_serial_table(small_spec, grid_instance, grid_gt, dask
     # the per-edge / per-interval rows are identical too
     for ra, rb in zip(par.rows, ser.rows, strict=True):
         assert ra["mae_edge"] == rb["mae_edge"] and ra["mae_flight"] == rb["mae_flight"]
-    # one small file per run, named by its key
+    # one cache line per run, under its key
     assert sorted(ResultCache(tmp_path / "dask").keys()) == sorted(par.keys)
 
 
@@ -136,13 +136,27 @@ def test_preseeded_cache(small_spec, grid_instance, grid_gt, dask_client, tmp_pa
     assert set(EXECUTIONS) == set(res.keys[1::2])
 
 
-def test_corrupt_cache_file_is_repeated(small_spec, grid_instance, grid_gt, tmp_path):
+def test_torn_last_cache_line_is_repeated(small_spec, grid_instance, grid_gt, tmp_path):
+    """A client killed while appending a row leaves a torn last line: that run is repeated."""
     runs = small_spec.runs()[:2]
     res = run_grid(runs, grid_instance, grid_gt, serial=True, cache_dir=tmp_path)
-    ResultCache(tmp_path).path(res.keys[0]).write_text("{not json")
+    cache = ResultCache(tmp_path).file
+    lines = cache.read_bytes().splitlines(keepends=True)
+    assert len(lines) == 1 + 2  # the header, then one line per run, in completion order
+    cache.write_bytes(b"".join(lines[:-1]) + lines[-1][:40])
     again = run_grid(runs, grid_instance, grid_gt, serial=True, cache_dir=tmp_path)
     assert (again.executed, again.cached) == (1, 1)
-    assert json.loads(ResultCache(tmp_path).path(res.keys[0]).read_text())["key"] == res.keys[0]
+    rows = [json.loads(x) for x in cache.read_text().splitlines()[1:]]
+    assert [r["key"] for r in rows] == res.keys  # the torn line was cut off, the repeat appended
+
+
+def test_cache_grows_by_appending(small_spec, grid_instance, grid_gt, tmp_path):
+    runs = small_spec.runs()
+    run_grid(runs[:3], grid_instance, grid_gt, serial=True, cache_dir=tmp_path)
+    before = ResultCache(tmp_path).file.read_bytes()
+    run_grid(runs[:5], grid_instance, grid_gt, serial=True, cache_dir=tmp_path)
+    after = ResultCache(tmp_path).file.read_bytes()
+    assert after.startswith(before) and after.count(b"\n") == before.count(b"\n") + 2
 
 
 def test_run_keys_follow_the_inputs(grid_instance, grid_gt):

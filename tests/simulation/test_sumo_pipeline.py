@@ -96,6 +96,9 @@ def test_same_seed_identical_and_resume_exact(runs):
         np.testing.assert_array_equal(getattr(a, x), getattr(b, x))
     np.testing.assert_array_equal(a.speed, b.speed)
     assert len(a.metadata["segments"]) == 2 and len(b.metadata["segments"]) == 1
+    # the work directory's checkpoint: a header, then one appended line per segment
+    lines = runs["a"].with_name("a.work").joinpath("run.jsonl").read_text().splitlines()
+    assert len(lines) == 1 + 2 and json.loads(lines[1])["segment"] == a.metadata["segments"][0]
     assert not np.array_equal(a.flow, c.flow)
 
 
