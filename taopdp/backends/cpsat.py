@@ -1,70 +1,101 @@
-"""OR-Tools CP-SAT backend (``cpsat``): one ``AddCircuit`` per UAV.
+"""OR-Tools CP-SAT backend (``cpsat``): one ``AddCircuit`` per UAV, the objective compiled term by term.
+
+The backend reads the declaration (:class:`~taopdp.formulations.model.Declaration`), never the
+formulation: the routing part is the same for every declaration, the sharing rule comes from
+``declaration.sharing`` and each objective term has its compiler (:data:`COMPILERS`).
 
 Model, per UAV k
 ----------------
-- Circuit nodes: the vertices that can lie on a budget-feasible route (shortest time from the
-  start + shortest time to the end within the budget), plus — when start == end — a copy of the
-  start that plays the end. Arc literals: the network edges (none into the start, none out of
-  the end; edges that cannot lie on a feasible route are dropped), a self-loop (= "skip") on every
-  vertex except start and end, the artificial arc end → start fixed to true, and — when
-  start == end — the "stay" arc start → copy (the route ``(s,)``). A circuit through the start is
-  then exactly a simple path start → end (a closed tour when start == end).
-- Budget (eq. 8): Σ ⌈t_ij / BUDGET_RESOLUTION⌉ x_ij ≤ ⌊T (1 + BUDGET_TOL) / BUDGET_RESOLUTION⌋.
+- Circuit nodes: the vertices ``live`` in the UAV's :class:`~taopdp.backends.problem.UavBounds`
+  (on some budget-feasible route) plus — when start == end — a copy of the start that plays the
+  end. Arc literals x_ijk: the ``usable`` edges, a self-loop (= "skip", the negated visit literal
+  visit_ik) on every vertex except start and end, the artificial arc end → start fixed to true,
+  and — when start == end — the "stay" arc start → copy (the route ``(s,)``). A circuit through the
+  start is then exactly a simple path start → end (a closed tour when start == end), eqs. 2–4, 7.
+- Budget (eq. 8): Σ ⌈t_ij / BUDGET_RESOLUTION⌉ x_ijk ≤ ⌊T (1 + BUDGET_TOL) / BUDGET_RESOLUTION⌋.
   Rounding up keeps every plan the model accepts within the verifier's budget; it only excludes
   routes whose flight time lies within (number of arcs) × BUDGET_RESOLUTION ≈ 0.25 ms below the
   verifier's limit T (1 + 10⁻⁶), i.e. routes that already use the tolerance band above T.
-- Visit rules: eq. 5 (``taop``, ``taop-dp``): Σ_k (x_ijk + x_jik) ≤ 1 per undirected pair;
-  ``top``: Σ_k visit_vk ≤ 1 per non-depot vertex.
+- Arrival times, created once per UAV when a term decays (eqs. 9–11): a_ik in units of
+  TIME_RESOLUTION with ``a_j = a_i + τ_ij`` enforced by x_ijk (τ_ij = t_ij / TIME_RESOLUTION
+  rounded to nearest) and a_start = 0; with a decaying :class:`PairProfit` also the edge finish
+  times z_ijk = a_jk if x_ijk else 0 (eq. 11).
 
-Objectives (all scaled to integers; the scaled value is converted back)
-------------------------------------------------------------------------
-- ``taop-dp`` (eq. 1): arrival times a_vk in units of TIME_RESOLUTION with
-  ``a_j = a_i + τ_ij`` enforced by x_ij (τ_ij = t_ij / TIME_RESOLUTION rounded to nearest),
-  a_start = 0, and z_ijk = a_jk if x_ijk else 0. Multiplying eq. 1 by c / (TIME_RESOLUTION ·
-  WEIGHT_RESOLUTION) gives integer coefficients: Σ n_ij (C x_ijk − z_ijk) with
-  n_ij = round((w_ij + w_ji) / WEIGHT_RESOLUTION) and C = round(c / TIME_RESOLUTION).
-- ``taop``: Σ round((w_ij + w_ji) / OBJECTIVE_RESOLUTION) x_ijk.
-- ``otop-rv`` (eq. 16): the pair count q_p = Σ_k (x_ijk + x_jik) takes the values 0..Q_p, so
-  W_p (q_p / 2)^β is linearised exactly by unary booleans y_p1 ≥ y_p2 ≥ … with Σ_m y_pm = q_p and
-  objective coefficients round(W_p (f(m) − f(m−1)) / OBJECTIVE_RESOLUTION) (concave: decreasing
-  increments).
-- ``top``: prize of each visited vertex, counted once (depots may be visited by several UAVs).
+Sharing
+-------
+``pair_once`` (eq. 5): Σ_k (x_ijk + x_jik) ≤ 1 per undirected pair. ``vertex_once``:
+Σ_k visit_ik ≤ 1 per non-depot vertex. Neither: visits are repeatable.
+
+Objective: one integer sum over the terms, one common scale
+-----------------------------------------------------------
+Every compiled coefficient is an integer in units of S (objective units per model unit):
+S = WEIGHT_RESOLUTION / C when some term decays (C = round(c / TIME_RESOLUTION), c' = C ·
+TIME_RESOLUTION), otherwise S = OBJECTIVE_RESOLUTION. A decaying value W − (W / c)·t is compiled
+as n (C·lit − t_model), n = round(W / WEIGHT_RESOLUTION) (eq. 1 multiplied by
+c' / (TIME_RESOLUTION · WEIGHT_RESOLUTION)); a constant value v as round(v / S).
+
+- :class:`PairProfit` with decay (eq. 1): Σ n_ij (C x_ijk − z_ijk), W = w_ij + w_ji.
+- :class:`PairProfit` without decay: Σ round((w_ij + w_ji) / S) x_ijk.
+- :class:`RepeatedPairProfit` (eq. 16): the pair count q_p = Σ_k (x_ijk + x_jik) takes the values
+  0..Q_p, so W_p (q_p / 2)^β is linearised exactly by unary booleans y_p1 ≥ y_p2 ≥ … with
+  Σ_m y_pm = q_p and coefficients round(W_p (f(m) − f(m−1)) / S) (concave: decreasing increments).
+- :class:`VertexPrize`: depot prizes are a constant. A non-depot vertex i that at most one UAV can
+  hold (``vertex_once``, or only one UAV reaches it) contributes per UAV round(p_i / S) visit_ik,
+  with decay n_i (C visit_ik − g_ik), g_ik = a_ik if visit_ik else 0. Otherwise the prize is
+  collected once, y_i = max_k visit_ik, and with decay at the EARLIEST arrival m_i = min_k b_ik
+  (b_ik = a_ik if visit_ik else the horizon H ≥ every arrival):
+  n_i (C y_i − m_i + H (1 − y_i)) = n_i (C − m_i) when visited, 0 when not.
 
 Error bound and the reported bound
 ----------------------------------
 For every plan P the model value M(P) and the exact value V(P) (``formulation.evaluate``) differ
-by at most E, computed per solve by :meth:`CpSatBackend.error_bound`:
+by at most E = the sum of the terms' bounds (``result.info["error_bound"]``):
 
-- ``taop-dp``: per undirected pair p (each used at most once by eq. 5),
-  |ΔW_p| (1 + T/c) + W_p (L · TIME_RESOLUTION / 2 + T |1/c − 1/c'|) / c, where ΔW_p is the weight
-  rounding (≤ WEIGHT_RESOLUTION / 2; 0 for weights that are multiples of it), L the longest
-  route in arcs (≤ number of vertices) — an arrival time is a sum of ≤ L rounded travel times —
-  and c' = C · TIME_RESOLUTION. On Sioux Falls (38 pairs, L = 23, T = 1800 s, c = 900 s) this is
-  ≈ 0.001 with TIME_RESOLUTION = 0.001 s, about 5·10⁻⁵ of the optimum (19.82).
-- others: OBJECTIVE_RESOLUTION / 2 per objective coefficient.
+- each decaying value W (a pair of a decaying PairProfit, eq. 1; a non-depot vertex of a decaying
+  VertexPrize): |ΔW| (1 + T/c) + W_max (L · TIME_RESOLUTION / 2 + T |1/c − 1/c'|) / c', where ΔW is
+  the weight rounding (≤ WEIGHT_RESOLUTION / 2), W_max = max(|W|, |W + ΔW|), T the largest
+  flight-time limit and L the longest route in arcs — an arrival time is a sum of ≤ L rounded
+  travel times, and the earliest of several arrivals is off by no more than each of them. It
+  counts once per pair under ``pair_once`` (once per vertex: a vertex is collected once), once
+  per arc literal of the pair otherwise. On Sioux Falls taop-dp (38 pairs, L = 23, T = 1800 s,
+  c = 900 s) E ≈ 0.001, about 5·10⁻⁵ of the optimum (19.82).
+- each constant coefficient: its rounding error |round(v / S) S − v| ≤ S / 2 (PairProfit without
+  decay, eq. 16 increments, prizes, the depot constant).
 
 The reported ``bound`` is CP-SAT's best objective bound converted back **plus E**, so it remains a
 valid upper bound on the exact objective of every plan. A plan CP-SAT proves optimal is optimal
 for the exact objective within 2 E; the returned objective is always re-evaluated exactly.
+
+Termination
+-----------
+CP-SAT OPTIMAL → OPTIMAL: proved optimal, or — with ``options.gap`` — proved within the requested
+relative gap (CP-SAT reports OPTIMAL when ``relative_gap_limit`` stops it; the reported bound shows
+the remaining gap). FEASIBLE / UNKNOWN → TIME_LIMIT only when ``options.time_limit`` was set and the
+solver's wall time reached it; any other stop (a limit in :attr:`CpSatBackend.PARAMETERS` such as
+``max_deterministic_time``) → COMPLETED: the search ended without a proof and without hitting
+the time limit. CP-SAT's own SIGINT handler is switched off (``catch_sigint_signal = False``):
+Ctrl-C stops the search and raises :class:`KeyboardInterrupt` — an interrupted solve returns
+nothing.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from functools import cache
 from typing import TYPE_CHECKING
 
 from taopdp.backends.base import Backend, RawSolution
-from taopdp.backends.enumeration import shortest_times
-from taopdp.formulations.base import BUDGET_TOL
+from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, VertexPrize
 from taopdp.plan import Plan, Route, TerminationCondition
 
 if TYPE_CHECKING:
-    from taopdp.formulations.base import Formulation
-    from taopdp.instance import UAV, Instance
-    from taopdp.plan import SolveOptions
+    from collections.abc import Callable
 
-_PRUNE_SLACK = 1e-9
+    from taopdp.backends.problem import ProblemData, UavBounds
+    from taopdp.formulations.model import Declaration
+    from taopdp.formulations.terms import Term
+    from taopdp.plan import SolveOptions
 
 
 @cache
@@ -78,14 +109,194 @@ def _ortools_version() -> str | None:
 
 
 class _UavModel:
-    """Circuit of one UAV: literals per network edge, visit literal per vertex, time variables."""
+    """Circuit of one UAV: literals per usable edge, visit literal per live vertex, time variables."""
 
-    def __init__(self, uav: UAV) -> None:
-        self.uav = uav
+    def __init__(self, bounds: UavBounds) -> None:
+        self.bounds = bounds
+        self.uav = bounds.uav
         self.arc: dict[int, object] = {}          # edge position -> literal
         self.visit: dict[int, object] = {}        # vertex -> literal (or True for start/end)
         self.stay = None                          # literal of the stay route (start == end)
         self.n_nodes = 0
+        self.max_arcs = 0                         # longest route in arcs (L)
+        self.arrival: dict[int, object] = {}      # vertex -> a_ik (model time units), if timed
+        self.early: dict[int, int] = {}           # vertex -> lower bound on a_ik (model units)
+        self.horizon = 0                          # upper bound of every a_ik
+        self.finish: dict[int, object] = {}       # edge position -> z_ijk, if edge finish times
+
+
+class _Objective:
+    """The integer objective under construction: coefficients, common scale S and error bound E."""
+
+    def __init__(self, backend: CpSatBackend, model, data: ProblemData, uavs: list[_UavModel]) -> None:
+        self.model = model
+        self.data = data
+        self.uavs = uavs
+        self.coeffs: list[tuple[int, object]] = []
+        self.error = 0.0
+        self.wr, self.tr = backend.WEIGHT_RESOLUTION, backend.TIME_RESOLUTION
+        decay = data.instance.decay
+        self.big_c = max(1, round(decay / self.tr))
+        self.c_eff = self.big_c * self.tr
+        self.scale = self.wr / self.big_c if _decays(data.declaration) else backend.OBJECTIVE_RESOLUTION
+        self.limit = max((b.limit for b in data.uavs), default=0.0)
+        self.max_arcs = max((um.max_arcs for um in uavs), default=0)
+        self._one = None
+
+    def constant(self, value: float, var) -> None:
+        """Add ``value · var`` rounded to the scale; E grows by the rounding error."""
+        n = self.rounded(value)
+        if n:
+            self.coeffs.append((n, var))
+
+    def rounded(self, value: float) -> int:
+        """round(value / S); E grows by the rounding error |round(value / S) S − value|."""
+        n = round(value / self.scale)
+        self.error += abs(n * self.scale - value)
+        return n
+
+    def one(self):
+        """The constant 1 of the model (for constant objective parts)."""
+        if self._one is None:
+            self._one = self.model.new_constant(1)
+        return self._one
+
+    def decaying(self, value: float, count: int = 1) -> int:
+        """n = round(W / WEIGHT_RESOLUTION) of a decaying value W; E grows by ``count`` times
+        its bound (module docstring, first bullet)."""
+        n = round(value / self.wr)
+        dw = abs(n * self.wr - value)
+        wmax = max(abs(value), abs(n * self.wr))
+        decay = self.data.instance.decay
+        self.error += count * (dw * (1 + self.limit / decay) + wmax * (
+            self.max_arcs * self.tr / 2 / self.c_eff + self.limit * abs(1 / decay - 1 / self.c_eff)))
+        return n
+
+
+def _decays(declaration: Declaration) -> bool:
+    """Whether some term decays in time (the model then needs arrival times)."""
+    for term in declaration.objective:
+        match term:
+            case PairProfit(decay=True) | VertexPrize(decay=True):
+                return True
+    return False
+
+
+def _edge_finish(declaration: Declaration) -> bool:
+    """Whether a decaying PairProfit needs the edge finish times z_ijk (eq. 11)."""
+    for term in declaration.objective:
+        match term:
+            case PairProfit(decay=True):
+                return True
+    return False
+
+
+def _pair_profit(obj: _Objective, term: PairProfit) -> None:
+    """PairProfit: W x_ijk, or with decay n (C x_ijk − z_ijk) (eq. 1)."""
+    w = obj.data.pair_weights
+    if not term.decay:
+        for um in obj.uavs:
+            for k, lit in um.arc.items():
+                obj.constant(w[k], lit)
+        return
+    pair = obj.data.pair_index
+    count: dict[int, int] = {}
+    weight: dict[int, float] = {}
+    for um in obj.uavs:
+        for k, z in um.finish.items():
+            n = round(w[k] / obj.wr)
+            if n:
+                obj.coeffs.append((n * obj.big_c, um.arc[k]))
+                obj.coeffs.append((-n, z))
+            count[pair[k]] = count.get(pair[k], 0) + 1
+            weight[pair[k]] = w[k]
+    once = obj.data.declaration.sharing.pair_once
+    for p, wp in weight.items():
+        obj.decaying(wp, 1 if once else count[p])
+
+
+def _repeated_pair_profit(obj: _Objective, term: RepeatedPairProfit) -> None:
+    """RepeatedPairProfit (eq. 16): unary y_p1 ≥ y_p2 ≥ … with Σ_m y_pm = q_p."""
+    w, pair = obj.data.pair_weights, obj.data.pair_index
+    model = obj.model
+    by_pair: dict[int, list] = {}
+    wpair: dict[int, float] = {}
+    for um in obj.uavs:
+        for k, lit in um.arc.items():
+            by_pair.setdefault(pair[k], []).append(lit)
+            wpair[pair[k]] = w[k]
+    for p, lits in by_pair.items():
+        if wpair[p] == 0:
+            continue
+        ys = [model.new_bool_var(f"y[{p},{m}]") for m in range(1, len(lits) + 1)]
+        model.add(sum(ys) == sum(lits))
+        for y1, y2 in zip(ys, ys[1:], strict=False):
+            model.add_implication(y2, y1)
+        for m, y in enumerate(ys, start=1):
+            obj.constant(wpair[p] * ((0.5 * m) ** term.beta - (0.5 * (m - 1)) ** term.beta), y)
+
+
+def _vertex_prize(obj: _Objective, term: VertexPrize) -> None:
+    """VertexPrize: depot constant; per visitor, or once (at the earliest arrival with decay)."""
+    model, data = obj.model, obj.data
+    depots = data.depots
+    once = data.declaration.sharing.vertex_once
+    depot_n = 0
+    for v in data.instance.network.node_ids:
+        p = data.instance.prizes.get(v, 0.0)
+        if not p:
+            continue
+        if v in depots:
+            depot_n += obj.rounded(p)
+            continue
+        holders = [um for um in obj.uavs if v in um.visit]
+        if not holders:
+            continue
+        if not term.decay:
+            lits = [um.visit[v] for um in holders]
+            if once or len(lits) == 1:
+                for lit in lits:
+                    obj.constant(p, lit)
+            else:
+                y = model.new_bool_var(f"seen[{v}]")
+                model.add_max_equality(y, lits)
+                obj.constant(p, y)
+            continue
+        n = obj.decaying(p)
+        if not n:
+            continue
+        if once or len(holders) == 1:
+            for um in holders:
+                lit, a = um.visit[v], um.arrival[v]
+                g = model.new_int_var(0, um.horizon, f"g[{um.uav.id},{v}]")
+                model.add(g == a).only_enforce_if(lit)
+                model.add(g == 0).only_enforce_if(~lit)
+                model.add(g >= um.early.get(v, 0) * lit)
+                obj.coeffs += [(n * obj.big_c, lit), (-n, g)]
+            continue
+        horizon = max(um.horizon for um in holders)
+        bs = []
+        for um in holders:
+            lit, a = um.visit[v], um.arrival[v]
+            b = model.new_int_var(um.early.get(v, 0), horizon, f"b[{um.uav.id},{v}]")
+            model.add(b == a).only_enforce_if(lit)
+            model.add(b == horizon).only_enforce_if(~lit)
+            bs.append(b)
+        y = model.new_bool_var(f"seen[{v}]")
+        model.add_max_equality(y, [um.visit[v] for um in holders])
+        m = model.new_int_var(0, horizon, f"m[{v}]")
+        model.add_min_equality(m, bs)
+        obj.coeffs += [(n * (obj.big_c - horizon), y), (-n, m), (n * horizon, obj.one())]
+    if depot_n:
+        obj.coeffs.append((depot_n, obj.one()))
+
+
+#: objective term type -> compiler adding its integer coefficients and its share of E
+COMPILERS: dict[type[Term], Callable[[_Objective, Term], None]] = {
+    PairProfit: _pair_profit,
+    RepeatedPairProfit: _repeated_pair_profit,
+    VertexPrize: _vertex_prize,
+}
 
 
 class CpSatBackend(Backend):
@@ -93,24 +304,19 @@ class CpSatBackend(Backend):
 
     name = "cpsat"
     summary = "OR-Tools CP-SAT: AddCircuit per UAV, integer-scaled times and objective (exact within 2E)"
-    formulations = frozenset({"taop-dp", "taop", "otop-rv", "top"})
+    terms = frozenset(COMPILERS)
     exact = True
 
-    #: seconds per time unit of the arrival-time variables (taop-dp decay term)
+    #: seconds per time unit of the arrival-time variables (decaying terms)
     TIME_RESOLUTION = 0.001
     #: seconds per unit in the budget constraint (coefficients rounded up: plans stay feasible)
     BUDGET_RESOLUTION = 1e-5
-    #: taop-dp: weights w_ij + w_ji are rounded to multiples of this
+    #: decaying terms: weights (w_ij + w_ji, p_i) are rounded to multiples of this
     WEIGHT_RESOLUTION = 1e-4
-    #: taop / otop-rv / top: objective coefficients are rounded to multiples of this
+    #: no decaying term: objective coefficients are rounded to multiples of this
     OBJECTIVE_RESOLUTION = 1e-6
-    #: extra CP-SAT parameters (``SatParameters`` field -> value), applied before the options
+    #: extra CP-SAT parameters (``SatParameters`` field -> value), applied after the content-based ones
     PARAMETERS: dict[str, object] = {}
-    #: CP-SAT parameters per formulation. taop-dp: the LP relaxation of the enforced time equalities
-    #: is weak (big-M) and only slows the search; without it Sioux Falls solves in ≈ 2 s instead of
-    #: ≈ 15–35 s (1 worker, measured). otop-rv is the other way round (≈ 1 s with the LP, ≈ 10 s
-    #: without).
-    FORMULATION_PARAMETERS: dict[str, dict[str, object]] = {"taop-dp": {"linearization_level": 0}}
     #: CP-SAT workers when ``options.threads`` is not given: one worker is deterministic and, on
     #: Sioux Falls, faster than the portfolio of two (the portfolio brings back the LP workers).
     DEFAULT_THREADS = 1
@@ -121,27 +327,38 @@ class CpSatBackend(Backend):
     def version(self) -> str:
         return _ortools_version() or ""
 
+    @staticmethod
+    def model_parameters(declaration: Declaration) -> dict[str, object]:
+        """CP-SAT parameters chosen by the model's content.
+
+        A decaying :class:`PairProfit` (eq. 1) brings the enforced time equalities and z
+        variables whose LP relaxation is weak (big-M) and only slows the search: without the LP
+        (``linearization_level`` 0) Sioux Falls taop-dp solves in ≈ 2 s instead of ≈ 15–35 s
+        (1 worker, measured). RepeatedPairProfit is the other way round (≈ 1 s with the LP, ≈ 10 s
+        without), so everything else keeps the default.
+        """
+        return {"linearization_level": 0} if _edge_finish(declaration) else {}
+
     # ------------------------------------------------------------------------------------------
-    def _solve(self, instance: Instance, formulation: Formulation, options: SolveOptions) -> RawSolution:
+    def _solve(self, data: ProblemData, options: SolveOptions) -> RawSolution:
         from ortools.sat.python import cp_model
 
-        kind = formulation.name
-        net = instance.network
+        declaration = data.declaration
+        sharing = declaration.sharing
+        net = data.instance.network
         model = cp_model.CpModel()
+        timed, finish = _decays(declaration), _edge_finish(declaration)
         uav_models: list[_UavModel] = []
-        z_terms: list[tuple[int, object, object]] = []      # (edge, x literal, z variable) for taop-dp
-        routes_max_arcs = 0
-        for u in instance.uavs:
-            um, max_arcs = self._circuit(model, instance, u, need_time=kind == "taop-dp", z_terms=z_terms)
-            if um is None:
+        for b in data.uavs:
+            if not b.feasible:
+                u = b.uav
                 return RawSolution(TerminationCondition.INFEASIBLE,
                                    message=f"cpsat: no budget-feasible route for UAV {u.id!r} "
                                            f"(shortest {u.start}->{u.end} exceeds its budget {u.budget} s)")
-            uav_models.append(um)
-            routes_max_arcs = max(routes_max_arcs, max_arcs)
+            uav_models.append(self._circuit(model, data, b, timed=timed, finish=finish))
 
-        # visit rules -----------------------------------------------------------------------
-        if formulation.pair_once:
+        # sharing ---------------------------------------------------------------------------
+        if sharing.pair_once:
             by_pair: dict[int, list] = {}
             for um in uav_models:
                 for k, lit in um.arc.items():
@@ -149,25 +366,26 @@ class CpSatBackend(Backend):
             for lits in by_pair.values():
                 if len(lits) > 1:
                     model.add_at_most_one(lits)
-        depots = {u.start for u in instance.uavs} | {u.end for u in instance.uavs}
-        if formulation.vertex_once:
+        if sharing.vertex_once:
             for v in net.node_ids:
-                if v in depots:
+                if v in data.depots:
                     continue
                 lits = [um.visit[v] for um in uav_models if v in um.visit]
                 if len(lits) > 1:
                     model.add_at_most_one(lits)
 
         # objective -------------------------------------------------------------------------
-        obj_terms, scale, err = self._objective(model, instance, formulation, uav_models, z_terms,
-                                                routes_max_arcs, depots)
-        model.maximize(cp_model.LinearExpr.weighted_sum([v for _, v in obj_terms], [c for c, _ in obj_terms]))
+        obj = _Objective(self, model, data, uav_models)
+        for term in declaration.objective:
+            COMPILERS[type(term)](obj, term)
+        model.maximize(cp_model.LinearExpr.weighted_sum([v for _, v in obj.coeffs], [c for c, _ in obj.coeffs]))
 
         # solve -----------------------------------------------------------------------------
         solver = cp_model.CpSolver()
         p = solver.parameters
-        for key, value in {**self.FORMULATION_PARAMETERS.get(kind, {}), **self.PARAMETERS}.items():
+        for key, value in {**self.model_parameters(declaration), **self.PARAMETERS}.items():
             setattr(p, key, value)
+        p.catch_sigint_signal = False
         if options.time_limit is not None:
             p.max_time_in_seconds = float(options.time_limit)
         if options.gap is not None:
@@ -179,7 +397,7 @@ class CpSatBackend(Backend):
             p.log_search_progress = True
             p.log_to_stdout = False
             solver.log_callback = lines.append
-        status = solver.solve(model)
+        status = _interruptible_solve(solver, model)
         log = "\n".join(lines + [solver.response_stats()])
 
         if status == cp_model.INFEASIBLE:
@@ -188,52 +406,51 @@ class CpSatBackend(Backend):
         if status == cp_model.MODEL_INVALID:
             return RawSolution(TerminationCondition.ERROR, log=log,
                                message=f"cpsat: model invalid: {model.validate()}")
+        if status == cp_model.OPTIMAL:
+            term = TerminationCondition.OPTIMAL
+        elif options.time_limit is not None and solver.wall_time >= 0.99 * options.time_limit:
+            term = TerminationCondition.TIME_LIMIT
+        else:
+            term = TerminationCondition.COMPLETED
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             # UNKNOWN: CP-SAT's bound is not meaningful before it finds a plan (it reports 0)
-            return RawSolution(TerminationCondition.TIME_LIMIT, log=log,
+            return RawSolution(term, log=log,
                                message=f"cpsat: stopped ({solver.status_name(status)}) without a plan")
+        scale, err = obj.scale, obj.error
         bound = solver.best_objective_bound * scale + err
-        plan = Plan(tuple(self._route(solver, instance, um) for um in uav_models))
-        term = TerminationCondition.OPTIMAL if status == cp_model.OPTIMAL else TerminationCondition.TIME_LIMIT
+        plan = Plan(tuple(self._route(solver, data, um) for um in uav_models))
         return RawSolution(term, plan, bound=bound, solver_objective=solver.objective_value * scale, log=log,
                            message=f"cpsat: model error bound E = {err:.3g} (see taopdp.backends.cpsat)",
                            info={"error_bound": err})
 
     # ------------------------------------------------------------------------------------------
-    def _circuit(self, model, instance: Instance, u: UAV, need_time: bool, z_terms: list):
-        """Add the circuit of UAV ``u``; return (its model, max arcs on a route) or (None, 0)."""
-        net = instance.network
+    def _circuit(self, model, data: ProblemData, bounds: UavBounds, timed: bool, finish: bool) -> _UavModel:
+        """Add the circuit, the budget row and (``timed``) the arrival times of one UAV.
+
+        ``finish`` adds the edge finish times z_ijk (eq. 11) for a decaying PairProfit.
+        """
+        from ortools.sat.python.cp_model import LinearExpr
+
+        net = data.instance.network
+        u = bounds.uav
         s, e = u.start, u.end
-        closed = s == e
-        limit = u.budget * (1 + BUDGET_TOL)
-        prune = limit * (1 + _PRUNE_SLACK)
-        to_end = shortest_times(instance, u, e, reverse=True)
-        from_start = shortest_times(instance, u, s, reverse=False)
-        inf = math.inf
-        if not closed and to_end.get(s, inf) > limit:
-            return None, 0
-        alive = [v for v in net.node_ids if from_start.get(v, inf) + to_end.get(v, inf) <= prune]
-        if s not in alive:
-            alive.append(s)
+        closed = bounds.closed
+        alive = list(bounds.live)
         idx = {v: i for i, v in enumerate(alive)}
         end_node = len(alive) if closed else idx[e]
         n_nodes = len(alive) + (1 if closed else 0)
-        um = _UavModel(u)
+        um = _UavModel(bounds)
         um.n_nodes = n_nodes
         circuit: list[tuple[int, int, object]] = []
-        tmin = inf
-        for k, ed in enumerate(net.edges):
+        tmin = math.inf
+        for k in bounds.usable:
+            ed = net.edges[k]
             a, b = ed.tail, ed.head
-            if a not in idx or b not in idx or a == e and not closed or b == s and not closed:
-                continue
-            dt = ed.length / u.speed
-            if from_start[a] + dt + to_end[b] > prune:
-                continue
             lit = model.new_bool_var(f"x[{u.id},{a},{b}]")
             head = end_node if b == e else idx[b]
             circuit.append((idx[a], head, lit))
             um.arc[k] = lit
-            tmin = min(tmin, dt)
+            tmin = min(tmin, ed.length / u.speed)
         back = model.new_bool_var(f"back[{u.id}]")
         model.add(back == 1)
         circuit.append((end_node, idx[s], back))
@@ -251,134 +468,44 @@ class CpSatBackend(Backend):
 
         # budget (eq. 8), conservative rounding
         br = self.BUDGET_RESOLUTION
+        limit = bounds.limit
         if um.arc:
-            from ortools.sat.python.cp_model import LinearExpr
-
             model.add(LinearExpr.weighted_sum(list(um.arc.values()),
                                               [math.ceil(net.edges[k].length / u.speed / br) for k in um.arc])
                       <= math.floor(limit / br))
-        max_arcs = min(n_nodes - 1, int(limit / tmin) if tmin > 0 else n_nodes)
+        um.max_arcs = min(n_nodes - 1, int(limit / tmin) if tmin > 0 else n_nodes)
 
-        if need_time:
+        if timed:
             tr = self.TIME_RESOLUTION
-            horizon = math.ceil(limit / tr) + n_nodes
+            um.horizon = horizon = math.ceil(limit / tr) + n_nodes
             tau = {k: round(net.edges[k].length / u.speed / tr) for k in um.arc}
-            # earliest arrival in model units (Dijkstra on the rounded times) for the LP
-            early = _dijkstra_int(alive, s, [(net.edges[k].tail, net.edges[k].head, tau[k]) for k in um.arc],
-                                  exclude_into=s)
+            um.early = _dijkstra_int(alive, s, [(net.edges[k].tail, net.edges[k].head, tau[k]) for k in um.arc],
+                                     exclude_into=s)
             a = {v: model.new_int_var(0, horizon, f"a[{u.id},{v}]") for v in alive}
             a_end = model.new_int_var(0, horizon, f"a[{u.id},end]") if closed else a[e]
+            um.arrival = a
             model.add(a[s] == 0)
             for k, lit in um.arc.items():
                 ed = net.edges[k]
                 head = a_end if ed.head == e else a[ed.head]
                 model.add(head == a[ed.tail] + tau[k]).only_enforce_if(lit)
+                if not finish:
+                    continue
                 z = model.new_int_var(0, horizon, f"z[{u.id},{ed.tail},{ed.head}]")
                 model.add(z == head).only_enforce_if(lit)
                 model.add(z == 0).only_enforce_if(~lit)
-                lb = early.get(ed.tail, 0) + tau[k]
+                lb = um.early.get(ed.tail, 0) + tau[k]
                 model.add(z >= lb * lit)
                 model.add(z <= horizon * lit)
-                z_terms.append((k, lit, z))
-        return um, max_arcs
-
-    def _objective(self, model, instance: Instance, formulation: Formulation, uav_models: list[_UavModel],
-                   z_terms: list, max_arcs: int, depots: set[int]):
-        """Integer objective terms, the factor back to objective units, and the error bound E."""
-        net = instance.network
-        kind = formulation.name
-        w = instance.weights
-        terms: list[tuple[int, object]] = []
-
-        def pair_weight(k: int) -> float:
-            r = net.reverse[k]
-            return w[k] + (w[r] if r is not None else 0.0)
-
-        if kind == "taop-dp":
-            wr, tr = self.WEIGHT_RESOLUTION, self.TIME_RESOLUTION
-            big_c = max(1, round(instance.decay / tr))
-            c_eff = big_c * tr
-            budget = max((u.budget * (1 + BUDGET_TOL) for u in instance.uavs), default=0.0)
-            for k, lit, z in z_terms:
-                n = round(pair_weight(k) / wr)
-                if n:
-                    terms.append((n * big_c, lit))
-                    terms.append((-n, z))
-            scale = wr / big_c
-            err = 0.0
-            seen = set()
-            for k in range(net.n_edges):
-                p = net.pair_id[k]
-                if p in seen:
-                    continue
-                seen.add(p)
-                wp = pair_weight(k)
-                dw = abs(round(wp / wr) * wr - wp)
-                wmax = max(wp, round(wp / wr) * wr)
-                err += dw * (1 + budget / instance.decay) + wmax * (
-                    max_arcs * tr / 2 / c_eff + budget * abs(1 / instance.decay - 1 / c_eff))
-            return terms, scale, err
-        orr = self.OBJECTIVE_RESOLUTION
-        if kind == "taop":
-            for um in uav_models:
-                for k, lit in um.arc.items():
-                    n = round(pair_weight(k) / orr)
-                    if n:
-                        terms.append((n, lit))
-            return terms, orr, orr / 2 * len(terms)
-        if kind == "otop-rv":
-            beta = formulation.beta
-            by_pair: dict[int, list] = {}
-            wpair: dict[int, float] = {}
-            for um in uav_models:
-                for k, lit in um.arc.items():
-                    p = net.pair_id[k]
-                    by_pair.setdefault(p, []).append(lit)
-                    wpair[p] = pair_weight(k)
-            for p, lits in by_pair.items():
-                if wpair[p] == 0:
-                    continue
-                ys = [model.new_bool_var(f"y[{p},{m}]") for m in range(1, len(lits) + 1)]
-                model.add(sum(ys) == sum(lits))
-                for y1, y2 in zip(ys, ys[1:], strict=False):
-                    model.add_implication(y2, y1)
-                for m, y in enumerate(ys, start=1):
-                    inc = wpair[p] * ((0.5 * m) ** beta - (0.5 * (m - 1)) ** beta)
-                    n = round(inc / orr)
-                    if n:
-                        terms.append((n, y))
-            return terms, orr, orr / 2 * len(terms)
-        if kind == "top":
-            prizes = instance.prizes
-            const = 0
-            for v in net.node_ids:
-                n = round(prizes.get(v, 0.0) / orr)
-                if not n:
-                    continue
-                lits = [um.visit[v] for um in uav_models if v in um.visit]
-                if any(lit is True for lit in lits):
-                    const += n
-                    continue
-                if not lits:
-                    continue
-                if v in depots and len(lits) > 1:
-                    y = model.new_bool_var(f"seen[{v}]")
-                    model.add_bool_or(lits).only_enforce_if(y)
-                    terms.append((n, y))
-                else:
-                    terms.extend((n, lit) for lit in lits)
-            if const:
-                one = model.new_constant(1)
-                terms.append((const, one))
-            return terms, orr, orr / 2 * (len(terms) + 1)
-        raise AssertionError(kind)
+                um.finish[k] = z
+        return um
 
     @staticmethod
-    def _route(solver, instance: Instance, um: _UavModel) -> Route:
+    def _route(solver, data: ProblemData, um: _UavModel) -> Route:
         u = um.uav
         if um.stay is not None and solver.boolean_value(um.stay):
             return Route(u.id, (u.start,))
-        net = instance.network
+        net = data.instance.network
         succ = {net.edges[k].tail: net.edges[k].head
                 for k, lit in um.arc.items() if solver.boolean_value(lit)}
         vs = [u.start]
@@ -392,8 +519,42 @@ class CpSatBackend(Backend):
         return Route(u.id, tuple(vs))
 
 
+def _interruptible_solve(solver, model):
+    """``solver.solve(model)`` in a worker thread, so that Ctrl-C reaches Python at once.
+
+    The calling thread waits on the worker; a :class:`KeyboardInterrupt` there stops the search
+    (``stop_search``), waits for the worker to return and is raised again. An exception of the
+    solve is raised in the caller.
+    """
+    box: dict[str, object] = {}
+
+    def run() -> None:
+        try:
+            box["status"] = solver.solve(model)
+        except BaseException as exc:  # noqa: BLE001 - handed to the calling thread
+            box["error"] = exc
+
+    worker = threading.Thread(target=run, name="cpsat-solve", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.1)
+    except KeyboardInterrupt:
+        solver.stop_search()
+        worker.join()
+        raise
+    if "error" in box:
+        raise box["error"]
+    return box["status"]
+
+
 def _dijkstra_int(nodes, source: int, arcs: list[tuple[int, int, int]], exclude_into: int) -> dict[int, int]:
-    """Shortest integer distances from ``source`` over ``arcs`` (no arc back into the source)."""
+    """Shortest distances in *model time units* from ``source`` (no arc back into the source).
+
+    Not :func:`taopdp.backends.problem.shortest_times`: the arcs carry the rounded integer travel
+    times τ_ij of the arrival-time model, and a lower bound on a model arrival must be a sum of
+    those (the exact shortest time, rounded, can exceed it by up to L/2 units).
+    """
     import heapq
 
     adj: dict[int, list[tuple[int, int]]] = {v: [] for v in nodes}
