@@ -16,8 +16,16 @@ from rich.table import Table
 
 from taopdp.errors import TaopdpError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="UAV routing for urban traffic monitoring (TAOP-DP, OTOP-RV and variants).")
+#: Exit codes of every command (documented in the help and in docs/cli.md).
+EXIT_OK, EXIT_VIOLATION, EXIT_BAD_INPUT, EXIT_NO_PLAN, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+app = typer.Typer(
+    add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    help="UAV routing for urban traffic monitoring (TAOP-DP, OTOP-RV and variants).\n\n"
+         "Exit codes: 0 done (a plan was found: optimal or feasible); 1 a plan or result breaks the "
+         "rules (verifier) or a flight/run of `run`/`experiment` failed; 2 bad input (file, field or "
+         "option named in one line); 3 no plan (proven infeasible, refused, or a limit reached before "
+         "any plan); 130 interrupted (Ctrl-C; nothing half-written, checkpoints stay valid).")
 console = Console()
 
 
@@ -36,7 +44,8 @@ def _fail_on(exc: Exception) -> None:
 @app.command()
 def solve(
     instance: Annotated[Path, typer.Argument(help=INSTANCE_HELP)],
-    formulation: Annotated[str, typer.Option("--formulation", "-f", help="taop-dp, taop, otop-rv, top")] = "taop-dp",
+    formulation: Annotated[str, typer.Option(
+        "--formulation", "-f", help="taop-dp, taop, otop-rv, top, top-dp (`taopdp formulations`)")] = "taop-dp",
     backend: Annotated[str, typer.Option("--backend", "-b", help="highs, cpsat, enum, greedy, pyomo:NAME")] = "enum",
     time_limit: Annotated[float | None, typer.Option(help="seconds")] = None,
     gap: Annotated[float | None, typer.Option(help="relative MIP gap, e.g. 0.01")] = None,
@@ -65,8 +74,10 @@ def solve(
 
         atomic_write_text(output, result.to_json() + "\n")
         console.print(f"result written to {output}")
+    if result.plan is None:
+        raise typer.Exit(EXIT_NO_PLAN)
     if not verdict.ok:
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_VIOLATION)
 
 
 def _print_result(result, verdict) -> None:
@@ -104,6 +115,8 @@ def verify(
     from taopdp.solve import verify_result_file
 
     verdict, name = verify_result_file(resolve(instance), result, formulation=formulation, beta=beta)
+    for note in verdict.notes:
+        console.print(f"note: {note}")
     if verdict.ok:
         console.print(f"OK: plan is feasible for {name}; objective {verdict.objective:.6f}")
         return
@@ -167,12 +180,14 @@ def schema() -> None:
 
 @app.command()
 def formulations() -> None:
-    """List the formulations."""
-    from taopdp.formulations import FORMULATIONS
+    """List the formulations: what each declares (objective terms, sharing rule) and its parameters."""
+    from taopdp.formulations import FORMULATIONS, parameters
 
-    table = Table("name", "model")
+    table = Table("name", "model", "objective terms", "sharing", "parameters")
     for name, cls in FORMULATIONS.items():
-        table.add_row(name, cls.summary)
+        decl = cls().declare()
+        table.add_row(name, cls.summary, " + ".join(t.describe() for t in decl.objective),
+                      decl.sharing.describe(), ", ".join(parameters(name)) or "—")
     console.print(table)
 
 
@@ -222,10 +237,10 @@ def main() -> None:
         app()
     except TaopdpError as exc:
         Console(stderr=True).print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        sys.exit(2)
+        sys.exit(EXIT_BAD_INPUT)
     except KeyboardInterrupt:
         Console(stderr=True).print("interrupted", markup=False)
-        sys.exit(130)
+        sys.exit(EXIT_INTERRUPTED)
 
 
 if __name__ == "__main__":

@@ -124,6 +124,14 @@ class Instance:
         return tuple(x + (d[r] if r is not None else 0.0) for x, r in zip(d, rev, strict=True))
 
     @cached_property
+    def content_hash(self) -> str:
+        """SHA-256 of the instance's canonical JSON (sorted keys): what a result was solved on."""
+        import hashlib
+
+        text = json.dumps(instance_to_dict(self), sort_keys=True, separators=(",", ":"))
+        return "sha256:" + hashlib.sha256(text.encode()).hexdigest()
+
+    @cached_property
     def depots(self) -> frozenset[int]:
         """Vertices that are some UAV's start or end (every plan visits them)."""
         return frozenset(v for u in self.uavs for v in (u.start, u.end))

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import enum
-import json
 import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
+
+from taopdp.strict_json import dumps, strict
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,9 @@ class Result:
     message: str = ""
     instance: str = ""
     info: dict[str, Any] = field(default_factory=dict)
+    #: what reproduces this result: instance content hash, formulation and its parameters, the
+    #: solve options, package and solver versions (filled by :meth:`Backend.solve`)
+    provenance: dict[str, Any] = field(default_factory=dict)
 
     @property
     def gap(self) -> float | None:
@@ -147,19 +151,16 @@ class Result:
             "format": "taopdp-result", "version": 1, "instance": self.instance,
             "formulation": self.formulation, "backend": self.backend,
             "termination": self.termination.value, "status": self.status.value,
-            "objective": self.objective, "bound": _finite(self.bound), "gap": self.gap,
+            "objective": self.objective, "bound": self.bound, "gap": self.gap,
             "solver_objective": self.solver_objective, "wall_time": self.wall_time,
             "solver_name": self.solver_name, "solver_version": self.solver_version,
             "seed": self.seed, "message": self.message, "info": self.info,
             "plan": self.plan.to_dict() if self.plan else None,
             "routes": [asdict(r) for r in self.routes],
+            "provenance": self.provenance,
             "log": self.log,
         }
-        return d
+        return strict(d)
 
     def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=1)
-
-
-def _finite(x: float | None) -> float | None:
-    return x if x is not None and math.isfinite(x) else None
+        return dumps(self.to_dict(), indent=1)

@@ -116,7 +116,31 @@ class Backend(ABC):
             status=status, plan=raw.plan, objective=objective, bound=bound, wall_time=wall,
             solver_name=self.name, solver_version=self.version(), seed=options.seed, routes=routes,
             solver_objective=raw.solver_objective, log=raw.log, message=raw.message,
-            instance=instance.name, info=dict(raw.info))
+            instance=instance.name, info=dict(raw.info),
+            provenance=self._provenance(instance, formulation, options))
+
+    def _provenance(self, instance: Instance, formulation: Formulation, options: SolveOptions) -> dict:
+        """Everything needed to reproduce a result (recorded in the result file)."""
+        import platform
+        from dataclasses import asdict
+
+        import taopdp
+        from taopdp.formulations import FORMULATIONS, parameters
+
+        params = ({p: getattr(formulation, p) for p in parameters(formulation.name) if hasattr(formulation, p)}
+                  if formulation.name in FORMULATIONS else {})
+        return {
+            "instance_hash": instance.content_hash,
+            "formulation": {"name": formulation.name, "parameters": params,
+                            "declaration": formulation.declare().describe()},
+            "backend": {"name": self.name, "options": asdict(options), "settings": self.settings()},
+            "versions": {"taopdp": taopdp.__version__, "python": platform.python_version(),
+                         "solver": self.version()},
+        }
+
+    def settings(self) -> dict:
+        """Backend-specific settings that change results (e.g. a heuristic's iteration counts)."""
+        return {}
 
 
 def _backends_for(declaration: Declaration) -> list[str]:
