@@ -172,7 +172,7 @@ def run_policy(
                 observed_edges=[instance.network.edges[e].id for e in flown.observed_edges()],
             )
             records.append(rec)
-            if log_file is not None:
+            if log_file is not None and idx >= len(replay):
                 log_file.append(rec.to_dict())
             log.info("flight %d (leg %d.%d): objective %s, %d edges observed", idx, h, segment, objective,
                      len(rec.observed_edges))

@@ -102,11 +102,42 @@ def test_resume_after_interruption_equals_uninterrupted(sioux_gv, sioux_gt, tmp_
         run_policy(sioux_gv, sioux_gt, policy, **kw, checkpoint=ck, on_flight=interrupt)
     assert _recorded(ck) == 3
     resumed = run_policy(sioux_gv, sioux_gt, policy, **kw, checkpoint=ck)
-    assert resumed.replayed == 3
+    assert resumed.replayed == 3 and _recorded(ck) == 7  # the replayed records are not written again
     assert resumed.comparable() == full.comparable()
     assert len(resumed.flights) == 7
     with pytest.raises(CheckpointError, match="different run"):
         run_policy(sioux_gv, sioux_gt, policy, **{**kw, "coverage": 0.5}, checkpoint=ck)
+
+
+def test_torn_last_checkpoint_line_is_dropped(sioux_gv, sioux_gt, tmp_path):
+    """A crash while appending flight 3 leaves half a line: resuming replays 2 flights, redoes the third."""
+    kw = dict(flights=4, coverage=0.25, seed=1, backend="enum")
+    full = run_policy(sioux_gv, sioux_gt, "ours", **kw)
+    ck = tmp_path / "run.checkpoint.jsonl"
+
+    def interrupt(rec, legs_done):
+        if rec.index == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_policy(sioux_gv, sioux_gt, "ours", **kw, checkpoint=ck, on_flight=interrupt)
+    data = ck.read_bytes()
+    last = data[:-1].rfind(b"\n") + 1
+    ck.write_bytes(data[: last + (len(data) - last) // 2])  # the third record, torn
+    resumed = run_policy(sioux_gv, sioux_gt, "ours", **kw, checkpoint=ck)
+    assert resumed.replayed == 2 and resumed.comparable() == full.comparable()
+    assert _recorded(ck) == 4 and all(json.loads(x) for x in ck.read_text().splitlines())
+
+
+def test_checkpoint_grows_by_appending(sioux_gv, sioux_gt, tmp_path):
+    """Each flight appends one line; what was written before is never rewritten."""
+    ck = tmp_path / "run.checkpoint.jsonl"
+    seen: list[bytes] = []
+    run_policy(sioux_gv, sioux_gt, "ours", flights=4, backend="enum", checkpoint=ck,
+               on_flight=lambda rec, legs: seen.append(ck.read_bytes()))
+    assert [s.count(b"\n") for s in seen] == [2, 3, 4, 5]
+    assert all(b.startswith(a) for a, b in pairwise(seen))
+    assert json.loads(seen[0].splitlines()[0])["format"] == "taopdp-run-checkpoint"
 
 
 KILL_SCRIPT = """
