@@ -55,11 +55,19 @@ REPEATABLE = Sharing()
 
 @dataclass(frozen=True)
 class Declaration:
-    """A formulation as data: maximise the sum of ``objective`` subject to ``routes`` and ``sharing``."""
+    """A formulation as data: maximise the sum of ``objective`` subject to ``routes`` and ``sharing``.
+
+    ``labels`` names the rows of the reference MILP by role, ``(("budget", "eq8_budget"), ...)``:
+    the paper's equation labels of a shipped formulation, read by the Pyomo compiler
+    (roles and generic names: :mod:`taopdp.backends.pyomo_milp.compiler`). Labelling the role
+    ``arrival_budget`` makes the budget row the arrival time at e_k (OTOP-RV eq. 22) instead of
+    the travel-time row (P1 eq. 8). Other backends ignore it.
+    """
 
     objective: tuple[Term, ...]
     sharing: Sharing
     routes: RouteStructure = RouteStructure()
+    labels: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         if not self.objective:

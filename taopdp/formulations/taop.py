@@ -1,16 +1,15 @@
-"""TAOP: P1 without the decreasing-profit term (eq. 1 with d = 0; constraints eqs. 2–10)."""
+"""TAOP: P1 without the decreasing-profit term (eq. 1 with d = 0; constraints eqs. 2–10).
+
+Reference MILP (compiled from the declaration, :mod:`taopdp.backends.pyomo_milp`):
+``eq1_objective`` = Σ (w_ij + w_ji) x_ijk, with ``eq2_leave_start``, ``eq3_enter_end``,
+``eq4_flow``, ``eq5_pair_once``, ``eq7_subtour``, ``eq8_budget`` and the domains of eqs. 6 and 9;
+no z and no eqs. 10–12. Big-M, arc fixing, closed tours and the strengthened variant as in
+:mod:`taopdp.formulations.taop_dp`.
+"""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from taopdp.formulations.taop_dp import TaopDP
-
-if TYPE_CHECKING:
-    import pyomo.environ as pyo
-
-    from taopdp.instance import Instance
-    from taopdp.plan import Plan
 
 
 class Taop(TaopDP):
@@ -19,17 +18,3 @@ class Taop(TaopDP):
     name = "taop"
     summary = "P1 without decay: collect w_ij + w_ji once per traversed edge pair (eqs. 1-10, d = 0)"
     decreasing = False
-
-    def build_pyomo(self, instance: Instance, variant: str = "as-written") -> pyo.ConcreteModel:
-        """P1 without the decay term: ``eq1_objective`` = Σ (w_ij + w_ji) x_ijk, with
-        ``eq2_leave_start``, ``eq3_enter_end``, ``eq4_flow``, ``eq5_pair_once``, ``eq7_subtour``,
-        ``eq8_budget`` and the domains of eqs. 6 and 9; no z and no eqs. 10–12.
-
-        Big-M, arc fixing, closed tours and the strengthened variant as in
-        :meth:`TaopDP.build_pyomo`.
-        """
-        return super().build_pyomo(instance, variant)
-
-    def plan_from_pyomo(self, instance: Instance, model: pyo.ConcreteModel) -> Plan:
-        """Routes read by following the arcs with x = 1 from each s_k."""
-        return super().plan_from_pyomo(instance, model)

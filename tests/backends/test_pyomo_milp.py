@@ -15,7 +15,7 @@ import pytest
 from taopdp.backends import get_backend
 from taopdp.backends.pyomo_milp import SOLVER_OPTIONS, HighsBackend, PyomoBackend
 from taopdp.errors import UnsupportedError
-from taopdp.formulations import get_formulation
+from taopdp.formulations import FORMULATIONS, get_formulation
 from taopdp.instance import UAV, Instance, load_instance
 from taopdp.network import Edge, Node, RoadNetwork
 from taopdp.plan import SolutionStatus, SolveOptions, TerminationCondition
@@ -38,7 +38,7 @@ def test_registry_and_metadata():
     b = get_backend("highs")
     assert isinstance(b, HighsBackend) and b.name == "highs" and b.available()
     assert b.version() == importlib.metadata.version("highspy")
-    assert b.formulations == {"taop-dp", "taop", "otop-rv", "top"}
+    assert b.formulations == set(FORMULATIONS)          # top-dp too: no code names it
     p = get_backend("pyomo:appsi_highs")
     assert isinstance(p, PyomoBackend) and p.name == "pyomo:appsi_highs" and p.available()
 

@@ -1,4 +1,5 @@
-"""Reference Pyomo MILPs: named blocks, conventions, and optima on hand-solved tiny instances.
+"""Reference Pyomo MILPs compiled from declarations: named blocks, conventions, and optima on
+hand-solved tiny instances.
 
 The square instance (speed 1 m/s, so lengths are times; c = 100 s, d = w / 100):
 
@@ -22,13 +23,14 @@ Closed tours 0 -> 0: 0-1-3-0 (40): 0.9 + 0.35 + 3(1 - 0.4) = 3.05; 0-3-1-0 (40):
 
 from __future__ import annotations
 
+import importlib
 import itertools
 import math
 
 import pyomo.environ as pyo
 import pytest
 
-from taopdp.backends.pyomo_milp import HighsBackend
+from taopdp.backends.pyomo_milp import HighsBackend, build_model
 from taopdp.formulations import get_formulation
 from taopdp.instance import UAV, Instance
 from taopdp.network import Edge, Node, RoadNetwork
@@ -50,6 +52,11 @@ def square(uavs, decay: float = 100.0, prizes: dict | None = None) -> Instance:
     net = RoadNetwork(nodes, tuple(edges), crs="xy")
     w = tuple(WEIGHTS[e.tail, e.head] for e in edges)
     return Instance("square", net, tuple(uavs), w, decay=decay, prizes=prizes or {})
+
+
+def model(name, inst, variant="as-written"):
+    """The compiled reference MILP of the shipped formulation ``name``."""
+    return build_model(inst, get_formulation(name).declare(), variant)
 
 
 def solve(inst, name, variant="as-written", **params):
@@ -95,7 +102,7 @@ P1_BLOCKS = ["eq2_leave_start", "eq3_enter_end", "eq4_flow", "eq5_pair_once", "e
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_taop_dp_named_blocks(variant):
-    m = get_formulation("taop-dp").build_pyomo(square([UAV("a", 0, 2, 1.0, 100.0)]), variant)
+    m = model("taop-dp", square([UAV("a", 0, 2, 1.0, 100.0)]), variant)
     for name in P1_BLOCKS + ["eq11_z_lower", "eq12_z_upper"]:
         assert isinstance(getattr(m, name), pyo.Constraint), name
         num = name.split("_")[0][2:]
@@ -106,13 +113,13 @@ def test_taop_dp_named_blocks(variant):
     assert all(v.lb is not None and v.lb >= 0 for v in m.a.values())
     assert all(v.lb is not None and v.lb >= 0 for v in m.z.values())
     assert len(m.eq5_pair_once) == 5                       # one row per undirected pair
-    doc = type(get_formulation("taop-dp")).build_pyomo.__doc__
+    doc = importlib.import_module("taopdp.formulations.taop_dp").__doc__
     for name in P1_BLOCKS + ["eq1_objective", "eq11_z_lower", "eq12_z_upper", "eq. 6", "eq. 9", "eq. 10"]:
         assert name in doc, name
 
 
 def test_taop_has_no_decay_term():
-    m = get_formulation("taop").build_pyomo(square([UAV("a", 0, 2, 1.0, 100.0)]))
+    m = model("taop", square([UAV("a", 0, 2, 1.0, 100.0)]))
     for name in P1_BLOCKS:
         assert isinstance(getattr(m, name), pyo.Constraint), name
     assert not hasattr(m, "z") and not hasattr(m, "eq11_z_lower")
@@ -120,7 +127,7 @@ def test_taop_has_no_decay_term():
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_otop_rv_named_blocks(variant):
-    m = get_formulation("otop-rv").build_pyomo(square([UAV("a", 0, 2, 1.0, 100.0)]), variant)
+    m = model("otop-rv", square([UAV("a", 0, 2, 1.0, 100.0)]), variant)
     for name in ["eq17_leave_start", "eq18_enter_end", "eq19_flow", "eq20_q_def", "eq21_subtour",
                  "eq22_budget"]:
         assert isinstance(getattr(m, name), pyo.Constraint), name
@@ -130,14 +137,14 @@ def test_otop_rv_named_blocks(variant):
 
 
 def test_top_named_blocks():
-    m = get_formulation("top").build_pyomo(square([UAV("a", 0, 2, 1.0, 100.0)], prizes={1: 1.0}))
+    m = model("top", square([UAV("a", 0, 2, 1.0, 100.0)], prizes={1: 1.0}))
     for name in ["leave_start", "enter_end", "flow", "subtour", "eq8_budget", "visit_def", "visit_once"]:
         assert isinstance(getattr(m, name), pyo.Constraint), name
 
 
 def test_as_written_big_m_and_fixed_arcs():
     inst = square([UAV("a", 0, 2, 2.0, 100.0)])
-    m = get_formulation("taop-dp").build_pyomo(inst)
+    m = model("taop-dp", inst)
     # t = length / speed; M = T + max t = 100 + 50 / 2
     assert pyo.value(m.t[1, 2, "a"]) == pytest.approx(25.0)
     assert {pyo.value(m.M[i, j, k]) for (i, j, k) in m.M} == {125.0}
@@ -149,8 +156,8 @@ def test_as_written_big_m_and_fixed_arcs():
 
 def test_strengthened_bounds_and_per_arc_m():
     inst = square([UAV("a", 0, 2, 1.0, 100.0)])
-    aw = get_formulation("taop-dp").build_pyomo(inst, "as-written")
-    st = get_formulation("taop-dp").build_pyomo(inst, "strengthened")
+    aw = model("taop-dp", inst, "as-written")
+    st = model("taop-dp", inst, "strengthened")
     assert st.a[0, "a"].ub == 0.0
     assert st.a[1, "a"].lb == pytest.approx(10.0)      # shortest 0 -> 1
     assert st.a[1, "a"].ub == pytest.approx(70.0)      # 100 - shortest 1 -> 2 (via 3)
@@ -161,11 +168,11 @@ def test_strengthened_bounds_and_per_arc_m():
 
 def test_unknown_variant_rejected():
     with pytest.raises(ValueError, match="variant"):
-        get_formulation("taop").build_pyomo(square([UAV("a", 0, 2, 1.0, 100.0)]), "loose")
+        model("taop", square([UAV("a", 0, 2, 1.0, 100.0)]), "loose")
 
 
 def test_closed_tour_has_sink_copy_and_stay():
-    m = get_formulation("taop-dp").build_pyomo(square([UAV("a", 0, 0, 1.0, 100.0)]))
+    m = model("taop-dp", square([UAV("a", 0, 0, 1.0, 100.0)]))
     assert list(m.Kc) == ["a"] and "a" in m.stay and "a" in m.a_end
     assert not any(v.fixed for v in m.x.values())
     # the MTZ row of an arc into s uses the copy's time, not a[s]

@@ -1,4 +1,4 @@
-"""Reference MILPs (each formulation's ``build_pyomo``) solved through Pyomo.
+"""The compiled reference MILP (:mod:`~taopdp.backends.pyomo_milp.compiler`) solved through Pyomo.
 
 * ``highs`` — :class:`HighsBackend`: HiGHS through Pyomo's ``pyomo.contrib.solver`` interface
   (``highs``, highspy in-process). The HiGHS log is captured into ``RawSolution.log``.
@@ -24,17 +24,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from taopdp.backends.base import Backend, RawSolution
+from taopdp.backends.pyomo_milp.compiler import compile_model
+from taopdp.backends.pyomo_milp.routing import plan_from_x
+from taopdp.backends.pyomo_milp.terms import COMPILERS
 from taopdp.errors import UnsupportedError
 from taopdp.plan import TerminationCondition
 
 if TYPE_CHECKING:
     import pyomo.environ as pyo
 
-    from taopdp.formulations.base import Formulation
-    from taopdp.instance import Instance
+    from taopdp.backends.problem import ProblemData
     from taopdp.plan import SolveOptions
-
-FORMULATIONS = frozenset({"taop-dp", "taop", "otop-rv", "top"})
 
 #: Option names of common legacy Pyomo solvers: time_limit, gap, threads, seed (None = not mapped).
 SOLVER_OPTIONS: dict[str, tuple[str | None, str | None, str | None, str | None]] = {
@@ -61,22 +61,22 @@ def export_model(model: pyo.ConcreteModel, path: str) -> None:
     model.write(str(path), io_options={"symbolic_solver_labels": True})   # format from the suffix
 
 
-def _build(instance: Instance, formulation: Formulation, options: SolveOptions) -> pyo.ConcreteModel:
+def _build(data: ProblemData, options: SolveOptions) -> pyo.ConcreteModel:
     if options.export_model is not None:
         suffix = Path(options.export_model).suffix.lower()
         if suffix not in (".lp", ".mps"):
             raise UnsupportedError(
                 f"cannot export the model to {options.export_model!r}: the file name must end in .lp or .mps")
-    model = formulation.build_pyomo(instance, options.model_variant)
+    model = compile_model(data, options.model_variant)
     if options.export_model is not None:
         export_model(model, options.export_model)
     return model
 
 
-def _read_plan(instance, formulation, model, message: str):
+def _read_plan(data: ProblemData, model: pyo.ConcreteModel, message: str):
     """The plan of a loaded solution, or ``None`` with the reason if x does not form routes."""
     try:
-        return formulation.plan_from_pyomo(instance, model), message
+        return plan_from_x(data, model), message
     except RuntimeError as exc:
         return None, (message + "; " if message else "") + f"solution not readable as routes: {exc}"
 
@@ -94,7 +94,7 @@ class HighsBackend(Backend):
 
     name = "highs"
     summary = "reference Pyomo MILP solved by HiGHS (highspy), as-written or strengthened"
-    formulations = FORMULATIONS
+    terms = frozenset(COMPILERS)
     exact = True
 
     def available(self) -> bool:
@@ -103,12 +103,12 @@ class HighsBackend(Backend):
     def version(self) -> str:
         return _highs_version() if self.available() else ""
 
-    def _solve(self, instance: Instance, formulation: Formulation, options: SolveOptions) -> RawSolution:
+    def _solve(self, data: ProblemData, options: SolveOptions) -> RawSolution:
         from pyomo.contrib.solver.common.results import SolutionStatus as PS
         from pyomo.contrib.solver.common.results import TerminationCondition as PT
         from pyomo.contrib.solver.solvers.highs import Highs
 
-        model = _build(instance, formulation, options)
+        model = _build(data, options)
         solver = Highs()
         try:
             res = solver.solve(
@@ -133,7 +133,7 @@ class HighsBackend(Backend):
         plan, message = None, "" if term is not TerminationCondition.ERROR else f"HiGHS stopped: {tc.name}"
         if res.solution_status in (PS.optimal, PS.feasible) and term is not TerminationCondition.INFEASIBLE:
             res.solution_loader.load_vars()
-            plan, message = _read_plan(instance, formulation, model, message)
+            plan, message = _read_plan(data, model, message)
         bound = None if term is TerminationCondition.INFEASIBLE else _finite(res.objective_bound)
         return RawSolution(termination=term, plan=plan, bound=bound,
                            solver_objective=_finite(res.incumbent_objective), log=log, message=message)
@@ -171,7 +171,7 @@ class PyomoBackend(Backend):
     """The reference MILP with any MIP solver of Pyomo's ``SolverFactory`` (``pyomo:NAME``)."""
 
     summary = "reference Pyomo MILP solved by any Pyomo MIP solver (pyomo:cbc, pyomo:gurobi, ...)"
-    formulations = FORMULATIONS
+    terms = frozenset(COMPILERS)
     exact = True
 
     def __init__(self, solver_name: str) -> None:
@@ -207,13 +207,13 @@ class PyomoBackend(Backend):
         values = (options.time_limit, gap, options.threads, options.seed)
         return {n: v for n, v in zip(names, values, strict=True) if n is not None and v is not None}
 
-    def _solve(self, instance: Instance, formulation: Formulation, options: SolveOptions) -> RawSolution:
+    def _solve(self, data: ProblemData, options: SolveOptions) -> RawSolution:
         import pyomo.environ as pyo
         from pyomo.common.tee import TeeStream, capture_output
         from pyomo.opt import SolutionStatus as LS
         from pyomo.opt import TerminationCondition as LT
 
-        model = _build(instance, formulation, options)
+        model = _build(data, options)
         solver = pyo.SolverFactory(self.solver_name)
         # the solver's output is captured at the file-descriptor level: this works for shell
         # solvers (cbc, glpk ...) and in-process ones (appsi_highs) alike, which ``logfile`` does not
@@ -242,7 +242,7 @@ class PyomoBackend(Backend):
         message = "" if term is not TerminationCondition.ERROR else f"{self.solver_name} stopped: {tc}"
         if has_solution and term is not TerminationCondition.INFEASIBLE:
             model.solutions.load_from(res)
-            plan, message = _read_plan(instance, formulation, model, message)
+            plan, message = _read_plan(data, model, message)
         bound = None if term is TerminationCondition.INFEASIBLE else _finite(res.problem.upper_bound)
         objective = None
         if plan is not None:
