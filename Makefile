@@ -20,6 +20,7 @@ demo: setup
 
 lint: setup
 	$(BIN)/ruff check taopdp tests benchmarks
+	$(BIN)/mypy taopdp
 
 test: lint
 	$(BIN)/python -m pytest -q

@@ -3,6 +3,7 @@ shipped in ``taopdp/data/tntp/SiouxFalls``."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from taopdp.importers.tntp_network import network_from_tntp
@@ -14,7 +15,7 @@ from taopdp.resources import data_path
 SIOUX_GV_CYCLES = {"uav1": (4, 22, 6, 24), "uav2": (22, 4, 24, 6)}
 
 
-def sioux_falls(data_dir: str | Path | None = None) -> Instance:
+def sioux_falls(data_dir: str | os.PathLike[str] | None = None) -> Instance:
     """``instances/sioux.json``: the paper's single-flight Sioux Falls instance.
 
     24 nodes, 76 directed edges with great-circle lengths (R = 6,371,000 m); 2 UAVs at 1000 m/min
@@ -33,7 +34,7 @@ def sioux_falls(data_dir: str | Path | None = None) -> Instance:
                     description="Sioux Falls (TNTP), paper setting: 2 UAVs, 30-min flight, c = 15 min")
 
 
-def sioux_falls_gv(data_dir: str | Path | None = None) -> Instance:
+def sioux_falls_gv(data_dir: str | os.PathLike[str] | None = None) -> Instance:
     """``instances/sioux-gv.json``: Sioux Falls with the paper's GV rendezvous schedules
     (:data:`SIOUX_GV_CYCLES`), set up for flight 0; ``data_dir`` as in :func:`sioux_falls`."""
     base = sioux_falls(data_dir)

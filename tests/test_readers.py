@@ -1,4 +1,4 @@
-"""Readers and builders: Chao TOP / Tsiligirides OP benchmarks, TNTP folders -> instances."""
+"""Readers and importers: Chao TOP / Tsiligirides OP benchmarks, TNTP folders -> instances."""
 
 from __future__ import annotations
 
@@ -29,7 +29,24 @@ from taopdp.instance import instance_from_dict, instance_to_dict, load_instance
 from taopdp.paper import PAPER_SPEED
 from taopdp.plan import Plan, Route
 from taopdp.presets import sioux_falls
-from taopdp.readers import detect_format, read_op, read_orienteering, read_top
+from taopdp.readers import (
+    detect_format,
+    parse_links,
+    parse_metadata,
+    parse_node_geojson,
+    parse_node_table,
+    parse_od,
+    parse_op,
+    parse_orienteering,
+    parse_top,
+    parse_units_section,
+    read_links,
+    read_nodes,
+    read_od,
+    read_op,
+    read_orienteering,
+    read_top,
+)
 from taopdp.verify import verify_plan
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -366,3 +383,59 @@ def test_far_apart_pair_on_large_networks_samples_starts():
 def test_known_table_covers_the_data_folders():
     stems = {p.name[: -len("_net.tntp")] for p in TNTP.glob("*/*_net.tntp")}
     assert stems == set(KNOWN_TNTP)
+
+
+# ---------------------------------------------------------------------------------------------
+# Parsing text apart from reading files
+# ---------------------------------------------------------------------------------------------
+
+
+def test_parse_functions_give_what_the_readers_give():
+    top = TOP_DIR / "p1.2.a.txt"
+    assert parse_top(top.read_text(), "p1.2.a") == read_top(top)
+    assert parse_orienteering(top.read_text(), name="p1.2.a") == read_orienteering(top)
+    op = OP_DIR / "tsiligirides_problem_2_budget_15.txt"
+    assert parse_op(op.read_text(), op.stem) == read_op(op)
+    sioux = TNTP / "SiouxFalls"
+    net = (sioux / "SiouxFalls_net.tntp").read_text()
+    assert parse_links(net) == read_links(sioux / "SiouxFalls_net.tntp")
+    assert parse_metadata(net)["NUMBER OF ZONES"] == "24"
+    assert parse_node_table((sioux / "SiouxFalls_node.tntp").read_text()) == read_nodes(sioux / "SiouxFalls_node.tntp")
+    geo = TNTP / "Anaheim" / "anaheim_nodes.geojson"
+    assert parse_node_geojson(geo.read_text()) == read_nodes(geo)
+    trips = sioux / "SiouxFalls_trips.tntp"
+    assert parse_od(trips.read_text()) == read_od(trips)
+    units = parse_units_section((TNTP / "Chicago-Sketch" / "README.md").read_text())
+    assert "feet" in units["Coordinates"].lower() and units["Distance"].lower().startswith("mile")
+
+
+def test_parse_errors_name_the_source_given():
+    with pytest.raises(InstanceError) as info:
+        parse_top("n 2\nm 1\ntmax 5\n0 0 x\n1 1 0\n", src="inline.txt")
+    assert (info.value.source, info.value.field) == ("inline.txt", "line 4")
+    with pytest.raises(InstanceError, match=r"^<text>: line 2: not a link row"):
+        parse_links("1 2 3 4 5 ;\n1 x 3 4 5 ;\n")
+    with pytest.raises(InstanceError, match="expected 'Origin <node>'"):
+        parse_od("Origin x\n1 : 5.0;\n", "t.tntp")
+    with pytest.raises(InstanceError, match=r"t.tntp: line 2: bad demand entry '2 : many'"):
+        parse_od("Origin 1\n2 : many;\n", "t.tntp")
+    with pytest.raises(InstanceError, match="file not found"):
+        read_od(TNTP / "nowhere_trips.tntp")
+
+
+# ---------------------------------------------------------------------------------------------
+# Decay constant of the orienteering instances (top-dp)
+# ---------------------------------------------------------------------------------------------
+
+
+def test_chao_decay_defaults_to_the_budget_and_can_be_set():
+    assert instance_from_chao(TOP_DIR / "p1.2.a.txt").decay == 2.5                  # tmax
+    assert instance_from_chao(OP_DIR / "tsiligirides_problem_2_budget_15.txt").decay == 15.0
+    assert instance_from_chao(TOP_DIR / "p1.2.a.txt", decay=10.0).decay == 10.0
+
+
+@pytest.mark.parametrize("decay", [0.0, -1.0, float("nan"), float("inf")])
+def test_chao_rejects_a_bad_decay(decay):
+    with pytest.raises(InstanceError) as info:
+        instance_from_chao(TOP_DIR / "p1.2.a.txt", decay=decay)
+    assert info.value.field == "decay" and info.value.source.endswith("p1.2.a.txt")

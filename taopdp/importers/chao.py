@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
+import os
 
 from taopdp.errors import InstanceError
 from taopdp.instance import UAV, Instance
@@ -11,7 +11,7 @@ from taopdp.network import Edge, Node, RoadNetwork
 from taopdp.readers.chao import read_orienteering
 
 
-def instance_from_chao(path: str | Path, *, fmt: str | None = None, name: str | None = None,
+def instance_from_chao(path: str | os.PathLike[str], *, fmt: str | None = None, name: str | None = None,
                        decay: float | None = None) -> Instance:
     """Instance for the node-based ``top`` and ``top-dp`` formulations from a TOP or OP benchmark
     file.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -16,7 +17,7 @@ from taopdp.paper import PAPER_BUDGET, PAPER_DECAY, PAPER_SPEED
 from taopdp.readers.tntp import read_metadata
 
 
-def instance_from_tntp(net_file: str | Path, node_file: str | Path, *, crs: str = "lonlat",
+def instance_from_tntp(net_file: str | os.PathLike[str], node_file: str | os.PathLike[str], *, crs: str = "lonlat",
                        coord_unit: str = "m", lengths: str = "coords", length_unit: str = "mi",
                        drop_zero_length: bool = True, drop_connectors: bool = False,
                        uavs: str | Sequence[tuple[int, int]] = "auto", n_uavs: int = 2,
@@ -104,7 +105,7 @@ def instance_from_tntp(net_file: str | Path, node_file: str | Path, *, crs: str 
                     description=description)
 
 
-def instance_from_tntp_dir(folder: str | Path, **options: Any) -> Instance:
+def instance_from_tntp_dir(folder: str | os.PathLike[str], **options: Any) -> Instance:
     """:func:`instance_from_tntp` on the files :func:`~taopdp.importers.find_tntp_files` finds in
     ``folder``.
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 from typing import NamedTuple
@@ -68,7 +69,7 @@ def _unit_in(text: str) -> str | None:
     return None
 
 
-def find_tntp_files(folder: str | Path) -> TntpFiles:
+def find_tntp_files(folder: str | os.PathLike[str]) -> TntpFiles:
     """Find the net and node-coordinate files in a TNTP folder and guess how to read them.
 
     The net file is the one ``*_net.tntp``; the node file is ``*_node.tntp`` or, failing that, a
@@ -109,9 +110,9 @@ def find_tntp_files(folder: str | Path) -> TntpFiles:
     lu = _unit_in(units.get("Distance", "")) or "mi"
     coord_text = units.get("Coordinates", "")
     if coord_text:
-        cu = _unit_in(coord_text)
-        if cu is not None:
-            return TntpFiles(net, node, "xy", cu, lu, False, "readme", f"README: Coordinates: {coord_text}")
+        named = _unit_in(coord_text)
+        if named is not None:
+            return TntpFiles(net, node, "xy", named, lu, False, "readme", f"README: Coordinates: {coord_text}")
         if any(w in coord_text.lower() for w in ("wgs", "lat", "lon", "degree")):
             return TntpFiles(net, node, "lonlat", "m", lu, False, "readme",
                              f"README: Coordinates: {coord_text}")

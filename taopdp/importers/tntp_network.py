@@ -3,7 +3,7 @@ counts from capacity, zone connectors."""
 
 from __future__ import annotations
 
-from pathlib import Path
+import os
 
 from taopdp.errors import InstanceError
 from taopdp.network import Edge, Node, RoadNetwork, great_circle_m
@@ -18,7 +18,7 @@ def lanes_from_capacity(capacity: float) -> int:
     return 1 if capacity < 7500 else 2 if capacity < 15000 else 3
 
 
-def network_from_tntp(net_file: str | Path, node_file: str | Path, *, crs: str = "lonlat",
+def network_from_tntp(net_file: str | os.PathLike[str], node_file: str | os.PathLike[str], *, crs: str = "lonlat",
                       coord_unit: str = "m", lengths: str = "coords", length_unit: str = "mi",
                       drop_zero_length: bool = True) -> RoadNetwork:
     """Road network from TNTP files.

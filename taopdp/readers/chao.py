@@ -24,6 +24,7 @@ into an :class:`~taopdp.instance.Instance`.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -128,7 +129,7 @@ def _detect(rows: list[tuple[int, list[str]]], src: str) -> str:
                         f"unrecognised header {' '.join(first)!r} (expected 'n N' (TOP) or 'Tmax P' (OP))")
 
 
-def detect_format(path: str | Path) -> str:
+def detect_format(path: str | os.PathLike[str]) -> str:
     """``"top"`` if the file starts with an ``n N`` line, ``"op"`` if with two numbers."""
     path = Path(path)
     return _detect(_lines(_read(path), str(path)), str(path))
@@ -188,21 +189,21 @@ def parse_orienteering(text: str, fmt: str | None = None, name: str = "instance"
     raise InstanceError(src, "format", f"expected 'top' or 'op', got {fmt!r}")
 
 
-def read_top(path: str | Path) -> OrienteeringData:
+def read_top(path: str | os.PathLike[str]) -> OrienteeringData:
     """Read a Chao et al. TOP file (see :func:`parse_top`); the name is the file name without
     ``.txt``."""
     path = Path(path)
     return parse_top(_read(path), path.stem, str(path))
 
 
-def read_op(path: str | Path) -> OrienteeringData:
+def read_op(path: str | os.PathLike[str]) -> OrienteeringData:
     """Read a Tsiligirides OP file (see :func:`parse_op`); the name is the file name without
     ``.txt``."""
     path = Path(path)
     return parse_op(_read(path), path.stem, str(path))
 
 
-def read_orienteering(path: str | Path, fmt: str | None = None) -> OrienteeringData:
+def read_orienteering(path: str | os.PathLike[str], fmt: str | None = None) -> OrienteeringData:
     """Read a TOP or OP file (see :func:`parse_orienteering`)."""
     path = Path(path)
     return parse_orienteering(_read(path), fmt, path.stem, str(path))

@@ -11,6 +11,7 @@ error messages. Each ``read_*`` function reads a file and calls its ``parse_*``.
 from __future__ import annotations
 
 import json
+import os
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -30,7 +31,7 @@ class TntpLink:
     free_flow_time: float
 
 
-def _read(path: str | Path) -> str:
+def _read(path: str | os.PathLike[str]) -> str:
     """Text of ``path``; :class:`InstanceError` when it is missing or unreadable."""
     path = Path(path)
     if not path.is_file():
@@ -76,7 +77,7 @@ def parse_links(text: str, src: str = "<text>") -> list[TntpLink]:
     return links
 
 
-def read_links(path: str | Path) -> list[TntpLink]:
+def read_links(path: str | os.PathLike[str]) -> list[TntpLink]:
     """Read the links of a ``*_net.tntp`` file."""
     return parse_links(_read(path), str(path))
 
@@ -95,7 +96,7 @@ def parse_metadata(text: str) -> dict[str, str]:
     return out
 
 
-def read_metadata(path: str | Path) -> dict[str, str]:
+def read_metadata(path: str | os.PathLike[str]) -> dict[str, str]:
     """Read the header of a TNTP file (see :func:`parse_metadata`)."""
     return parse_metadata(_read(path))
 
@@ -131,7 +132,7 @@ def parse_node_geojson(text: str, src: str = "<text>") -> dict[int, tuple[float,
         raise InstanceError(src, "features", f"not a GeoJSON point collection with ids ({exc})") from None
 
 
-def read_nodes(path: str | Path) -> dict[int, tuple[float, float]]:
+def read_nodes(path: str | os.PathLike[str]) -> dict[int, tuple[float, float]]:
     """Node coordinates from a ``*_node.tntp`` table or, for ``.geojson``/``.json`` files, a
     GeoJSON point collection."""
     text = _read(path)
@@ -169,7 +170,7 @@ def parse_od(text: str, src: str = "<text>") -> dict[tuple[int, int], float]:
     return od
 
 
-def read_od(path: str | Path) -> dict[tuple[int, int], float]:
+def read_od(path: str | os.PathLike[str]) -> dict[tuple[int, int], float]:
     """Read the OD demand of a ``*_trips.tntp`` file (see :func:`parse_od`)."""
     return parse_od(_read(path), str(path))
 
