@@ -20,13 +20,30 @@ from taopdp.errors import TaopdpError
 EXIT_OK, EXIT_VIOLATION, EXIT_BAD_INPUT, EXIT_NO_PLAN, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 app = typer.Typer(
-    add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
     help="UAV routing for urban traffic monitoring (TAOP-DP, OTOP-RV and variants).\n\n"
          "Exit codes: 0 done (a plan was found: optimal or feasible); 1 a plan or result breaks the "
          "rules (verifier) or a flight/run of `run`/`experiment` failed; 2 bad input (file, field or "
          "option named in one line); 3 no plan (proven infeasible, refused, or a limit reached before "
          "any plan); 130 interrupted (Ctrl-C; nothing half-written, checkpoints stay valid).")
-console = Console()
+#: Human output; not wrapped at 80 columns when piped (tables keep their rows on one line).
+console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 10_000)
+
+
+def _version(value: bool) -> None:
+    if value:
+        import taopdp
+
+        typer.echo(f"taopdp {taopdp.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="print the version and exit")] = False,
+) -> None:
+    """UAV routing for urban traffic monitoring (TAOP-DP, OTOP-RV and variants)."""
 
 
 class CliError(TaopdpError):
@@ -34,7 +51,8 @@ class CliError(TaopdpError):
 
 
 #: Help of every instance argument: a path, or a name that :func:`taopdp.library.resolve` finds.
-INSTANCE_HELP = "instance JSON file, or the name of a shipped instance (`taopdp instances`)"
+INSTANCE_HELP = ("instance JSON file, a Chao TOP / Tsiligirides OP benchmark file (detected from its content), "
+                 "or the name of a shipped instance (`taopdp instances`)")
 
 
 def _fail_on(exc: Exception) -> None:
@@ -44,43 +62,55 @@ def _fail_on(exc: Exception) -> None:
 @app.command()
 def solve(
     instance: Annotated[Path, typer.Argument(help=INSTANCE_HELP)],
-    formulation: Annotated[str, typer.Option(
-        "--formulation", "-f", help="taop-dp, taop, otop-rv, top, top-dp (`taopdp formulations`)")] = "taop-dp",
+    formulation: Annotated[str | None, typer.Option(
+        "--formulation", "-f", help="taop-dp, taop, otop-rv, top, top-dp (`taopdp formulations`); default "
+                                    "taop-dp, or top for a TOP/OP benchmark file")] = None,
     backend: Annotated[str, typer.Option("--backend", "-b", help="highs, cpsat, enum, greedy, pyomo:NAME")] = "enum",
     time_limit: Annotated[float | None, typer.Option(help="seconds")] = None,
     gap: Annotated[float | None, typer.Option(help="relative MIP gap, e.g. 0.01")] = None,
     threads: Annotated[int | None, typer.Option(help="solver threads")] = None,
     seed: Annotated[int, typer.Option(help="random seed")] = 0,
-    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16)")] = 0.8,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]")] = 0.8,
+    decay: Annotated[float | None, typer.Option(help="TOP/OP benchmark file: decay constant c in seconds "
+                                                     "(top-dp; default its time budget)")] = None,
     model_variant: Annotated[str, typer.Option(help="MILP backends: as-written or strengthened")] = "as-written",
     export_model: Annotated[Path | None, typer.Option(help="write the MILP as .lp or .mps")] = None,
-    output: Annotated[Path | None, typer.Option("--output", "-o", help="write the result JSON here")] = None,
+    output: Annotated[Path | None, typer.Option("--output", "-o",
+                                                help="write the result JSON here ('-': standard output)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print the result JSON on standard output "
+                                                          "(the human summary goes to standard error)")] = False,
     verbose: Annotated[bool, typer.Option(help="stream the solver log")] = False,
 ) -> None:
     """Solve one flight of INSTANCE and print the plan (objective re-evaluated, plan verified)."""
     from taopdp.library import resolve
+    from taopdp.output_paths import STDOUT, check_file, write_text
     from taopdp.solve import solve_instance
 
     if export_model is not None and export_model.suffix not in (".lp", ".mps"):
         raise CliError(f"--export-model: file must end in .lp or .mps, got {str(export_model)!r}")
+    check_file(output, "--output", stdout=True)
+    check_file(export_model, "--export-model")
+    machine = as_json or str(output) == STDOUT
+    show = Console(stderr=True, soft_wrap=True) if machine else console
     result, verdict = solve_instance(resolve(instance), formulation=formulation, backend=backend,
                                      time_limit=time_limit, gap=gap, threads=threads, seed=seed,
-                                     beta=beta, model_variant=model_variant,
+                                     beta=beta, decay=decay, model_variant=model_variant,
                                      export_model=str(export_model) if export_model else None,
                                      verbose=verbose)
-    _print_result(result, verdict)
+    _print_result(result, verdict, show)
+    if as_json and str(output) != STDOUT:
+        write_text(STDOUT, result.to_json() + "\n")
     if output is not None:
-        from taopdp.instance import atomic_write_text
-
-        atomic_write_text(output, result.to_json() + "\n")
-        console.print(f"result written to {output}")
+        write_text(output, result.to_json() + "\n")
+        if str(output) != STDOUT:
+            show.print(f"result written to {output}")
     if result.plan is None:
         raise typer.Exit(EXIT_NO_PLAN)
     if not verdict.ok:
         raise typer.Exit(EXIT_VIOLATION)
 
 
-def _print_result(result, verdict) -> None:
+def _print_result(result, verdict, console: Console) -> None:
     table = Table(title=f"{result.instance}: {result.formulation} with {result.backend}")
     for col in ("UAV", "route", "length (m)", "flight time (s)", "profit"):
         table.add_column(col, overflow="fold")
@@ -101,6 +131,94 @@ def _print_result(result, verdict) -> None:
     if result.plan is not None:
         console.print("verifier: plan OK" if verdict.ok else
                       "verifier: [red]VIOLATIONS[/red]\n  " + "\n  ".join(verdict.violations))
+
+
+@app.command()
+def compare(
+    instance: Annotated[Path, typer.Argument(help=INSTANCE_HELP)],
+    formulations: Annotated[str, typer.Option(help="comma-separated formulation names (default: the natural "
+                                                   "one of the file)")] = "",
+    backends: Annotated[str, typer.Option(help="comma-separated backend names")] = "enum,cpsat,highs,greedy",
+    time_limit: Annotated[float | None, typer.Option(help="seconds per solve")] = None,
+    threads: Annotated[int | None, typer.Option(help="solver threads")] = None,
+    seed: Annotated[int, typer.Option(help="random seed")] = 0,
+    model_variant: Annotated[str, typer.Option(help="MILP backends: as-written or strengthened")] = "strengthened",
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]")] = 0.8,
+    decay: Annotated[float | None, typer.Option(help="TOP/OP benchmark file: decay constant c, s")] = None,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="also write the table: .csv or .json "
+                                                                       "('-': JSON on standard output)")] = None,
+) -> None:
+    """Compare formulations × backends on INSTANCE: objective, bound, gap, time, status, verifier."""
+    from rich.progress import Progress
+
+    from taopdp.compare import COLUMNS, compare, to_csv, to_json
+    from taopdp.library import resolve
+    from taopdp.output_paths import STDOUT, check_file, write_text
+    from taopdp.plan import SolveOptions
+    from taopdp.reading import read_instance
+    from taopdp.solve import _formulation, default_formulation
+
+    check_file(output, "--output", stdout=True)
+    if output is not None and str(output) != STDOUT and output.suffix not in (".csv", ".json"):
+        raise CliError(f"--output: file must end in .csv or .json, got {str(output)!r}")
+    path = resolve(instance)
+    names = [f.strip() for f in formulations.split(",") if f.strip()] or [default_formulation(path)]
+    forms = [_formulation(n, beta) for n in names]
+    bnames = [b.strip() for b in backends.split(",") if b.strip()]
+    if not bnames:
+        raise CliError("--backends: give at least one backend name")
+    from taopdp.backends import get_backend
+
+    for b in bnames:
+        get_backend(b)                           # unknown names fail now, in one line
+    try:
+        opts = SolveOptions(time_limit=time_limit, threads=threads, seed=seed, model_variant=model_variant)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    inst = read_instance(path, decay=decay)
+    show = Console(stderr=True, soft_wrap=True) if str(output) == STDOUT else console
+    with Progress(console=show, transient=True) as progress:
+        task = progress.add_task("solving", total=len(forms) * len(bnames))
+        rows = compare(inst, forms, bnames, opts,
+                       on_row=lambda r: progress.update(task, advance=1, description=f"{r.formulation} × {r.backend}"))
+    table = Table(*COLUMNS[:-1], title=f"{inst.name}: formulations × backends")
+
+    def fmt(x):
+        return "—" if x is None else (f"{x:.6g}" if isinstance(x, float) else str(x))
+
+    for r in rows:
+        table.add_row(r.formulation, r.backend, r.status, r.termination, fmt(r.objective), fmt(r.bound),
+                      "—" if r.gap is None else f"{100 * r.gap:.3f} %", fmt(r.wall_time), r.verifier)
+    show.print(table)
+    for r in rows:
+        if r.status == "unsupported":
+            show.print(f"{r.formulation} × {r.backend}: {r.message}")
+    if output is not None:
+        text = to_csv(rows) if output.suffix == ".csv" else to_json(rows, inst, opts)
+        write_text(output, text)
+    if any(r.verifier not in ("ok", "—") for r in rows):
+        raise typer.Exit(EXIT_VIOLATION)
+
+
+@app.command()
+def convert(
+    source: Annotated[Path, typer.Argument(help="a Chao TOP / Tsiligirides OP benchmark file, or instance JSON")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write ('-': standard output)")],
+    decay: Annotated[float | None, typer.Option(help="decay constant c in seconds (default: the time budget)")]
+    = None,
+) -> None:
+    """Write a benchmark file as taopdp instance JSON (format detected from the content)."""
+    from taopdp.instance import instance_to_dict
+    from taopdp.output_paths import STDOUT, check_file, write_text
+    from taopdp.reading import read_instance
+    from taopdp.strict_json import dumps
+
+    check_file(output, "--output", stdout=True)
+    inst = read_instance(source, decay=decay)
+    write_text(output, dumps(instance_to_dict(inst), indent=1) + "\n")
+    if str(output) != STDOUT:
+        console.print(f"{output}: {inst.name}, {len(inst.network.nodes)} nodes, {inst.network.n_edges} edges, "
+                      f"{len(inst.uavs)} UAV(s), c = {inst.decay:g} s")
 
 
 @app.command()

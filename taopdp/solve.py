@@ -10,8 +10,9 @@ from pathlib import Path
 from taopdp.backends import get_backend
 from taopdp.errors import TaopdpError
 from taopdp.formulations import Formulation, get_formulation, parameters
-from taopdp.instance import Instance, load_instance
+from taopdp.instance import Instance
 from taopdp.plan import Plan, Result, SolveOptions
+from taopdp.reading import is_benchmark, read_instance
 from taopdp.verify import Verdict, verify_plan
 
 
@@ -39,11 +40,19 @@ def _formulation(name: str, beta: float) -> Formulation:
     return get_formulation(name, **({"beta": beta} if "beta" in parameters(name) else {}))
 
 
-def solve_instance(path: str | Path, *, formulation: str = "taop-dp", backend: str = "enum",
-                   beta: float = 0.8, **options) -> tuple[Result, Verdict]:
-    """Load ``path``, solve it and verify the plan independently."""
-    inst = load_instance(path)
-    form = _formulation(formulation, beta)
+def default_formulation(path: str | Path) -> str:
+    """``top`` for an orienteering benchmark file, else ``taop-dp`` (the paper's P1)."""
+    return "top" if is_benchmark(path) else "taop-dp"
+
+
+def solve_instance(path: str | Path, *, formulation: str | None = None, backend: str = "enum",
+                   beta: float = 0.8, decay: float | None = None, **options) -> tuple[Result, Verdict]:
+    """Read ``path`` (instance JSON or a TOP/OP benchmark file), solve it and verify the plan.
+
+    ``formulation`` defaults to :func:`default_formulation`; ``decay`` sets c of a benchmark file.
+    """
+    inst = read_instance(path, decay=decay)
+    form = _formulation(formulation or default_formulation(path), beta)
     result = solve(inst, form, backend, **options)
     verdict = (verify_plan(inst, form, result.plan, result.objective) if result.plan is not None
                else Verdict())
@@ -52,8 +61,8 @@ def solve_instance(path: str | Path, *, formulation: str = "taop-dp", backend: s
 
 def verify_result_file(instance: str | Path, result: str | Path, *, formulation: str | None = None,
                        beta: float = 0.8) -> tuple[Verdict, str]:
-    """Verify the plan stored in a result JSON file against ``instance``."""
-    inst = load_instance(instance)
+    """Verify the plan stored in a result JSON file against ``instance`` (JSON or benchmark file)."""
+    inst = read_instance(instance)
     src = str(result)
     try:
         data = json.loads(Path(result).read_text())
@@ -66,7 +75,7 @@ def verify_result_file(instance: str | Path, result: str | Path, *, formulation:
     recorded = data.get("formulation")
     if recorded is not None and not isinstance(recorded, str):
         raise TaopdpError(f"{src}: formulation: must be a formulation name, got {recorded!r}")
-    name = formulation or recorded or "taop-dp"
+    name = formulation or recorded or default_formulation(instance)
     form = _formulation(name, beta)
     try:
         plan = Plan.from_dict(data["plan"])
