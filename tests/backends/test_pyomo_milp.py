@@ -8,14 +8,30 @@ Tiny instance (speed 1 m/s, lengths = times): a square 0-1-2-3 with the chord 1-
 from __future__ import annotations
 
 import importlib.metadata
+import random
+import sys
+from dataclasses import replace
 from pathlib import Path
 
+import pyomo.environ as pyo
 import pytest
+from brute_force import brute_force_optimum
+from tiny_instances import random_instance
 
 from taopdp.backends import get_backend
-from taopdp.backends.pyomo_milp import SOLVER_OPTIONS, HighsBackend, PyomoBackend
+from taopdp.backends.pyomo_milp import SOLVER_OPTIONS, HighsBackend, PyomoBackend, build_model
 from taopdp.errors import UnsupportedError
-from taopdp.formulations import FORMULATIONS, get_formulation
+from taopdp.formulations import (
+    FORMULATIONS,
+    PAIR_ONCE,
+    REPEATABLE,
+    VERTEX_ONCE,
+    PairProfit,
+    RepeatedPairProfit,
+    VertexPrize,
+    compose,
+    get_formulation,
+)
 from taopdp.instance import UAV, Instance, load_instance
 from taopdp.network import Edge, Node, RoadNetwork
 from taopdp.plan import SolutionStatus, SolveOptions, TerminationCondition
@@ -140,3 +156,118 @@ def test_sioux_optimum(name, variant):
     assert verify_plan(inst, form, res.plan, res.objective).ok
     assert res.objective == pytest.approx(SIOUX_OPTIMA[name], abs=1e-6)
     assert res.bound == pytest.approx(SIOUX_OPTIMA[name], abs=1e-5)
+
+
+# -- the declared seam: top-dp, composed formulations, labels ---------------------------------------
+
+def prized(uavs, decay: float = 100.0) -> Instance:
+    """The square with vertex prizes {0: 1 (depot), 1: 5, 3: 4} and the given UAVs (speed 1)."""
+    return replace(square(), uavs=tuple(uavs), decay=decay, prizes={0: 1.0, 1: 5.0, 3: 4.0})
+
+
+@pytest.mark.parametrize("variant", ["as-written", "strengthened"])
+@pytest.mark.parametrize(("uavs", "decay", "optimum", "routes"), [
+    # 0 -> 2 within 100 s, prize p (1 - a / 100): 0-1-2 = 1 + 4.5 = 5.5, 0-3-2 = 1 + 3.6 = 4.6,
+    # 0-1-3-2 = 1 + 5 (1 - 0.1) + 4 (1 - 0.3) = 8.3, 0-3-1-2 = 1 + 3.6 + 3.5 = 8.1
+    ([UAV("a", 0, 2, 1.0, 100.0)], 100.0, 8.3, {(0, 1, 3, 2)}),
+    # c = 25 s: 0-1-2 = 1 + 3 = 4 beats 0-1-3-2 = 1 + 3 + 4 (1 - 30/25) = 3.2 (a negative prize counts)
+    ([UAV("a", 0, 2, 1.0, 100.0)], 25.0, 4.0, {(0, 1, 2)}),
+    # two UAVs, budget 60, each vertex once: 0-1-2 + 0-3-2 = 1 + 4.5 + 3.6 (0-1-3-2 leaves b no path)
+    ([UAV("a", 0, 2, 1.0, 60.0), UAV("b", 0, 2, 1.0, 60.0)], 100.0, 9.1, {(0, 1, 2), (0, 3, 2)}),
+    # closed tour at 0, budget 25: 0-1-0 = 1 + 4.5 beats 0-3-0 = 4.6 and staying = 1
+    ([UAV("a", 0, 0, 1.0, 25.0)], 100.0, 5.5, {(0, 1, 0)}),
+    # budget 20 forces 0-3-2; c = 5 s: vertex 3 at 10 s is worth 4 (1 - 2) = -4, and it counts
+    ([UAV("a", 0, 2, 1.0, 20.0)], 5.0, -3.0, {(0, 3, 2)}),
+])
+def test_top_dp(variant, uavs, decay, optimum, routes):
+    inst, form = prized(uavs, decay), get_formulation("top-dp")
+    res = get_backend("highs").solve(inst, form, SolveOptions(model_variant=variant))
+    assert res.termination is TerminationCondition.OPTIMAL
+    assert verify_plan(inst, form, res.plan, res.objective).ok
+    assert res.objective == pytest.approx(optimum, abs=1e-6)
+    assert res.solver_objective == pytest.approx(optimum, abs=1e-6)
+    assert {r.vertices for r in res.plan.routes} == routes
+
+
+@pytest.mark.parametrize("variant", ["as-written", "strengthened"])
+def test_late_prize_counts_under_repeatable_visits(variant):
+    """Two UAVs must both fly 0-3-2 (budget 20); c = 5 s: vertex 3 (reached at 10 s) is worth
+    4 (1 - 10/5) = -4 once: the model must credit it although crediting nobody would pay more."""
+    form = compose("prize-dp-rv", VertexPrize(decay=True), sharing=REPEATABLE)
+    inst = prized([UAV("a", 0, 2, 1.0, 20.0), UAV("b", 0, 2, 1.0, 20.0)], decay=5.0)
+    res = get_backend("highs").solve(inst, form, SolveOptions(model_variant=variant))
+    assert res.objective == pytest.approx(-3.0) and res.solver_objective == pytest.approx(-3.0)
+
+
+#: term sums the shipped formulations do not have, each against brute force
+COMPOSED = [
+    compose("dp+prize-dp", PairProfit(decay=True), VertexPrize(decay=True), sharing=PAIR_ONCE),
+    compose("rv+prize-dp", RepeatedPairProfit(beta=0.8), VertexPrize(decay=True), sharing=REPEATABLE),
+    compose("prize-dp+pairs", VertexPrize(decay=True), PairProfit(decay=False), sharing=VERTEX_ONCE),
+    compose("prize-rv", VertexPrize(decay=False), sharing=REPEATABLE),
+]
+
+
+@pytest.mark.parametrize("variant", ["as-written", "strengthened"])
+@pytest.mark.parametrize("form", COMPOSED, ids=lambda f: f.name)
+def test_composed_equals_brute_force(form, variant):
+    for seed in range(3):
+        rng = random.Random(seed)
+        inst = random_instance(rng, 6, 2)
+        inst = replace(inst, prizes={v: float(rng.randint(0, 5)) for v in inst.network.node_ids})
+        best = brute_force_optimum(inst, form)
+        res = get_backend("highs").solve(inst, form, SolveOptions(model_variant=variant))
+        if best is None:
+            assert res.termination is TerminationCondition.INFEASIBLE, seed
+            continue
+        assert res.termination is TerminationCondition.OPTIMAL, (seed, res.message)
+        assert verify_plan(inst, form, res.plan, res.objective).ok, seed
+        assert res.objective == pytest.approx(best, abs=1e-6), seed
+        assert res.solver_objective == pytest.approx(best, abs=1e-6), seed
+
+
+def test_generic_names_without_labels():
+    form = compose("dp+prize", PairProfit(decay=True), VertexPrize(decay=False), sharing=PAIR_ONCE)
+    m = build_model(prized([UAV("a", 0, 2, 1.0, 100.0)]), form.declare())
+    for name in ["leave_start", "enter_end", "flow", "subtour", "budget", "pair_once", "z_lower", "z_upper",
+                 "visit_def", "credit_once"]:
+        assert isinstance(getattr(m, name), pyo.Constraint), name
+    assert isinstance(m.objective, pyo.Objective)
+
+
+def test_one_hot_and_visits_do_not_clash():
+    """RepeatedPairProfit's one-hot y and the visit variables y both exist (the second is renamed)."""
+    form = compose("rv+prize", RepeatedPairProfit(beta=0.8), VertexPrize(decay=False), sharing=VERTEX_ONCE)
+    m = build_model(prized([UAV("a", 0, 2, 1.0, 100.0)]), form.declare())
+    assert m.y.dim() == 2 and m.y_2.dim() == 3 and hasattr(m, "q_onehot")
+
+
+@pytest.mark.parametrize("name", ["taop-dp", "taop", "otop-rv", "top"])
+@pytest.mark.parametrize("variant", ["as-written", "strengthened"])
+def test_declared_labels_are_the_blocks(name, variant):
+    """Every label a shipped formulation declares names a block of its model and its docstring."""
+    form = get_formulation(name)
+    decl = form.declare()
+    m = build_model(prized([UAV("a", 0, 2, 1.0, 100.0)]), decl, variant)
+    doc = sys.modules[type(form).__module__].__doc__
+    for role, label in decl.labels:
+        if role.startswith("z_") and not decl.objective[0].decay:
+            continue                                   # TAOP has no z (eqs. 10-12)
+        component = getattr(m, label)
+        assert isinstance(component, pyo.Objective if role == "objective" else pyo.Constraint), label
+        assert label in doc, label
+    budget = dict(decl.labels).get("budget")
+    if budget is None:                                  # OTOP-RV: eq. 22 bounds the arrival time at e_k
+        assert "a[2,a]" in str(m.eq22_budget["a"].body)
+        assert hasattr(m, "s_budget") == (variant == "strengthened") and not hasattr(m, "budget")
+
+
+def test_unknown_row_role_is_rejected():
+    decl = replace(get_formulation("taop").declare(), labels=(("budgets", "eq8"),))
+    with pytest.raises(ValueError, match="unknown row role"):
+        build_model(prized([UAV("a", 0, 2, 1.0, 100.0)]), decl)
+
+
+def test_unknown_variant_rejected():
+    with pytest.raises(ValueError, match="variant"):
+        build_model(square(), get_formulation("taop").declare(), "loose")
