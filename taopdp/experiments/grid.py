@@ -32,6 +32,7 @@ from taopdp.checkpoint import Checkpoint
 from taopdp.errors import TaopdpError
 from taopdp.experiments.spec import RunSpec, SpecError
 from taopdp.instance import Instance, instance_to_dict
+from taopdp.simulation.dataset import GroundTruth
 
 log = logging.getLogger("taopdp.experiments")
 
@@ -126,7 +127,7 @@ class ResultCache:
 # ---------------------------------------------------------------------------------------------
 
 
-def execute_run(instance: Instance, gt, run: RunSpec, key: str = "") -> dict[str, Any]:
+def execute_run(instance: Instance, gt: GroundTruth, run: RunSpec, key: str = "") -> dict[str, Any]:
     """Run one cell and return its result row (JSON-serialisable; what the cache stores)."""
     from taopdp.monitoring.driver import run_policy
 
@@ -204,7 +205,7 @@ class GridResult:
         return pd.DataFrame([row_to_record(r) for r in self.rows], columns=COLUMNS)
 
 
-def plan_runs(runs: Sequence[RunSpec], instance: Instance, gt) -> list[str]:
+def plan_runs(runs: Sequence[RunSpec], instance: Instance, gt: GroundTruth) -> list[str]:
     """Check the runs against instance and dataset and return their keys (grid order)."""
     from taopdp.monitoring.estimation import fingerprint
     from taopdp.monitoring.policies import get_policy
@@ -215,7 +216,7 @@ def plan_runs(runs: Sequence[RunSpec], instance: Instance, gt) -> list[str]:
     if len(periods) != 1:
         raise GridError(f"instance {instance.name!r} needs GV schedules with one common period")
     period = periods.pop()
-    duration = float(gt.n_intervals * gt.interval)
+    duration = gt.duration
     inst_hash = _sha(instance_to_dict(instance))
     data_hash = fingerprint(gt)
     policies: dict[tuple, dict[str, Any]] = {}
@@ -247,7 +248,7 @@ def plan_runs(runs: Sequence[RunSpec], instance: Instance, gt) -> list[str]:
 def run_grid(
     runs: Sequence[RunSpec],
     instance: Instance,
-    gt,
+    gt: GroundTruth,
     *,
     cache_dir: str | Path | None = None,
     client=None,

@@ -23,7 +23,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -32,6 +32,10 @@ from taopdp.instance import atomic_write_text
 from taopdp.monitoring.curves import CURVE_FORMAT, CURVE_VERSION, ExpCurve, LogCurve
 from taopdp.monitoring.errors import CurveError, DatasetError
 from taopdp.monitoring.estimation import forward_fill, instance_flow
+from taopdp.simulation.dataset import GroundTruth
+
+if TYPE_CHECKING:
+    from taopdp.instance import Instance
 
 NORMALISATIONS = ("paper", "horizon", "none")
 
@@ -238,9 +242,9 @@ class Calibration:
 
 
 def calibrate(
-    gt,
+    gt: GroundTruth,
     *,
-    instance=None,
+    instance: Instance | None = None,
     reps: int = 10,
     seed: int = 0,
     sizes: Any = None,

@@ -2,7 +2,8 @@
 
 All arrays are laid out like the ground truth, ``(E, N)``: one row per instance edge, one column
 per 10-minute interval. The helpers are pure numpy so that Algorithm 1 (thousands of calls) and
-the driver share them.
+the driver share them. A dataset is always a :class:`~taopdp.simulation.dataset.GroundTruth`
+(read from a file, or synthetic); the helpers below take its arrays in an instance's edge order.
 """
 
 from __future__ import annotations
@@ -12,7 +13,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from taopdp.errors import TaopdpError
 from taopdp.monitoring.errors import DatasetError
+from taopdp.simulation.dataset import GroundTruth, load_ground_truth
 
 if TYPE_CHECKING:
     from taopdp.instance import Instance
@@ -62,16 +65,8 @@ def forward_fill(values: np.ndarray, observed: np.ndarray, fill: np.ndarray | fl
 # ---------------------------------------------------------------------------------------------
 
 
-def load_dataset(path, instance: Instance | None = None):
+def load_dataset(path, instance: Instance | None = None) -> GroundTruth:
     """:func:`taopdp.simulation.dataset.load_ground_truth`, with errors as :class:`DatasetError`."""
-    from taopdp.errors import TaopdpError
-
-    try:
-        from taopdp.simulation.dataset import load_ground_truth
-    except ImportError as exc:  # pragma: no cover - the simulation layer ships with taopdp
-        raise DatasetError(
-            f"cannot read datasets: taopdp.simulation.dataset is unavailable ({exc})"
-        ) from None
     try:
         return load_ground_truth(path, instance)
     except TaopdpError:
@@ -82,7 +77,7 @@ def load_dataset(path, instance: Instance | None = None):
         raise DatasetError(f"{path}: cannot read dataset ({exc.__class__.__name__}: {exc})") from None
 
 
-def dataset_from_spec(spec: str, instance: Instance | None = None):
+def dataset_from_spec(spec: str, instance: Instance | None = None) -> GroundTruth:
     """A ground-truth file, or ``synthetic[:SEED[:INTERVALS]]`` (seeded synthetic flows, no SUMO)."""
     if not spec.startswith("synthetic"):
         return load_dataset(spec, instance)
@@ -99,7 +94,7 @@ def dataset_from_spec(spec: str, instance: Instance | None = None):
     return synthetic_ground_truth(instance, n_intervals=n, seed=seed)
 
 
-def edge_rows(gt, instance: Instance) -> np.ndarray:
+def edge_rows(gt: GroundTruth, instance: Instance) -> np.ndarray:
     """Row of ``gt`` holding each instance edge (instance order); error if one is missing."""
     rows = []
     for e in instance.network.edges:
@@ -113,17 +108,15 @@ def edge_rows(gt, instance: Instance) -> np.ndarray:
     return np.asarray(rows, dtype=int)
 
 
-def instance_flow(gt, instance: Instance, quantity: str = "flow") -> np.ndarray:
-    """``(E, T)`` array of ``quantity`` in the instance's edge order."""
+def instance_flow(gt: GroundTruth, instance: Instance | None, quantity: str = "flow") -> np.ndarray:
+    """``(E, T)`` array of ``quantity`` in the instance's edge order (the dataset's without one)."""
     if quantity not in ("flow", "density", "speed"):
         raise DatasetError(f"unknown quantity {quantity!r}; choose flow, density or speed")
-    arr = np.asarray(getattr(gt, quantity), dtype=float)
-    if arr.ndim != 2 or arr.shape[0] != len(gt.edge_ids):
-        raise DatasetError(f"dataset {quantity} has shape {arr.shape}, expected ({len(gt.edge_ids)}, T)")
+    arr = np.asarray(getattr(gt, quantity), dtype=float)  # (E, T): GroundTruth checks the shapes
     return arr if instance is None else arr[edge_rows(gt, instance)]
 
 
-def fingerprint(gt) -> str:
+def fingerprint(gt: GroundTruth) -> str:
     """Short content hash of a ground truth (edge ids, timing, flow) for checkpoints."""
     h = hashlib.sha256()
     h.update("\n".join(gt.edge_ids).encode())

@@ -3,7 +3,7 @@
 Each edge gets a base flow drawn so that all four eq. 13 demand levels occur; the flow of an
 interval is Poisson around ``base · (1 + 0.35 sin(2π t / period + φ)) · exp(x_t)`` with a slow
 AR(1) ``x_t`` per edge. Density and speed follow from a simple Greenshields-like relation; they
-only exist so that the object has the full :class:`~taopdp.simulation.dataset.GroundTruth` shape.
+only exist so that the dataset is a full :class:`~taopdp.simulation.dataset.GroundTruth`.
 """
 
 from __future__ import annotations
@@ -11,6 +11,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from taopdp.simulation.dataset import GroundTruth
 
 if TYPE_CHECKING:
     from taopdp.instance import Instance
@@ -43,16 +45,10 @@ def synthetic_ground_truth(
     seed: int = 0,
     interval: float = 600.0,
     start: float = 0.0,
-    cls=None,
-):
-    """A ``GroundTruth`` for ``instance``'s edges (row order = instance order).
-
-    ``cls`` is the ground-truth class (default :class:`taopdp.simulation.dataset.GroundTruth`).
-    """
-    if cls is None:
-        from taopdp.simulation.dataset import GroundTruth as cls  # noqa: N813
+) -> GroundTruth:
+    """A ground truth on ``instance``'s edges (row order = instance order)."""
     arr = synthetic_arrays(instance.network.n_edges, n_intervals, seed, interval)
-    return cls(
+    return GroundTruth(
         edge_ids=tuple(e.id for e in instance.network.edges),
         interval=float(interval),
         start=float(start),
