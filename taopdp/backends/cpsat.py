@@ -81,6 +81,7 @@ nothing.
 from __future__ import annotations
 
 import math
+import signal
 import threading
 from functools import cache
 from typing import TYPE_CHECKING
@@ -522,27 +523,36 @@ class CpSatBackend(Backend):
 def _interruptible_solve(solver, model):
     """``solver.solve(model)`` in a worker thread, so that Ctrl-C reaches Python at once.
 
-    The calling thread waits on the worker; a :class:`KeyboardInterrupt` there stops the search
-    (``stop_search``), waits for the worker to return and is raised again. An exception of the
-    solve is raised in the caller.
+    CP-SAT's own SIGINT handler is off (``catch_sigint_signal``), and a solve in the calling
+    thread would only see Ctrl-C once CP-SAT returns. So the caller waits on an event (not on
+    ``Thread.join``, whose interruption leaves the thread half-joined and aborts the interpreter
+    at exit on Python 3.11): a :class:`KeyboardInterrupt` there stops the search
+    (``stop_search``), waits for the worker and is raised again. An exception of the solve is
+    raised in the caller.
     """
     box: dict[str, object] = {}
+    done = threading.Event()
 
     def run() -> None:
+        if hasattr(signal, "pthread_sigmask"):                      # POSIX: Ctrl-C goes to the caller
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
             box["status"] = solver.solve(model)
         except BaseException as exc:  # noqa: BLE001 - handed to the calling thread
             box["error"] = exc
+        finally:
+            done.set()
 
-    worker = threading.Thread(target=run, name="cpsat-solve", daemon=True)
+    worker = threading.Thread(target=run, name="cpsat-solve")
     worker.start()
     try:
-        while worker.is_alive():
-            worker.join(0.1)
+        done.wait()
     except KeyboardInterrupt:
         solver.stop_search()
-        worker.join()
+        done.wait()
         raise
+    finally:
+        worker.join()
     if "error" in box:
         raise box["error"]
     return box["status"]
