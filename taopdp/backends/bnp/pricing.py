@@ -1,0 +1,226 @@
+"""Pricing: elementary s_k → e_k paths within the budget of maximal reduced profit.
+
+Label setting over (vertex, time, reduced profit, ng-memory), in order of time (Boussier,
+Feillet & Gendreau 2007; ng-routes of Baldacci, Mingozzi & Roberti 2011):
+
+- an arc ``a`` finished at ``z`` adds ``α_a − β_a·z`` (``α`` = the terms' value minus the master
+  duals of the rows the arc touches, ``β ≥ 0`` the decay slope), so an earlier label is never
+  worse and label L dominates L' at the same vertex when ``t ≤ t'``, ``profit ≥ profit'`` and
+  ``memory ⊆ memory'``;
+- a label is dropped when ``t + to_end[v] > T`` (eq. 8, :class:`~taopdp.backends.problem.UavBounds`)
+  or when its reduced profit plus the :class:`~.completion.CompletionBound` cannot be positive;
+- the ng-relaxation forbids revisiting a vertex held in the memory only; when the best paths
+  still repeat a vertex, the repeated vertex joins the neighbourhoods of the vertices on the
+  cycle (decremental state-space relaxation, DSSR) and the pricing runs again, so that every
+  column that reaches the master is elementary (eq. 7);
+- heuristic pricing first: the same labelling with dominance on (time, profit) alone and few
+  labels per vertex, exact pricing only when it finds nothing.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from taopdp.backends.bnp.completion import CompletionBound
+from taopdp.backends.bnp.network import PricingNetwork
+
+#: reduced profit a column must exceed to enter the master
+RC_EPS = 1e-6
+#: ng-neighbourhood size (the vertex and its nearest neighbours by flight time)
+NG_SIZE = 8
+#: labels kept per vertex by the heuristic pricing
+HEURISTIC_WIDTH = 3
+
+
+class OutOfTime(Exception):
+    """The deadline passed during a pricing run."""
+
+
+@dataclass
+class Priced:
+    """Outcome of one pricing call: elementary columns (arc lists) with their reduced profits.
+
+    ``best`` bounds the reduced profit of every elementary route (valid when ``exact``).
+    """
+
+    columns: list[tuple[tuple[int, ...], float]]
+    best: float
+    exact: bool
+    labels: int
+
+
+class Pricer:
+    """Labelling for one UAV class on its :class:`PricingNetwork` (ng-sets persist between calls)."""
+
+    def __init__(self, net: PricingNetwork, pair_once: bool, group_by_pair: bool) -> None:
+        self.net = net
+        self.pair_once = pair_once
+        live = net.bounds.live
+        self.index = {v: i for i, v in enumerate(live)}
+        self.bit = {v: 1 << i for i, v in enumerate(live)}
+        self.ng = self._initial_ng()
+        self.groups = np.array(net.pair if group_by_pair else [self.index[h] for h in net.head], dtype=np.int64)
+        self.dt = np.array(net.dt)
+        self.beta = np.array(net.slope)
+
+    def _initial_ng(self) -> dict[int, int]:
+        """Each vertex with its NG_SIZE − 1 nearest vertices (flight time over usable arcs)."""
+        net, bit = self.net, self.bit
+        ng = {}
+        for v in net.out:
+            seen, heap, mask = set(), [(0.0, v)], 0
+            while heap and len(seen) < NG_SIZE:
+                d, u = heapq.heappop(heap)
+                if u in seen:
+                    continue
+                seen.add(u)
+                mask |= bit[u]
+                for a in net.out[u]:
+                    if net.head[a] not in seen:
+                        heapq.heappush(heap, (d + net.dt[a], net.head[a]))
+            ng[v] = mask
+        return ng
+
+    def price(self, alpha: list[float], sigma: float, banned: frozenset[int], deadline: float,
+              heuristic: bool, max_columns: int = 30) -> Priced:
+        """Best elementary columns of reduced profit > RC_EPS (``banned``: arcs closed at this node)."""
+        net = self.net
+        mask = np.ones(net.n_arcs, dtype=bool)
+        if banned:
+            mask[list(banned)] = False
+        a = np.asarray(alpha)
+        bound = CompletionBound(self.groups[mask], a[mask], self.beta[mask], self.dt[mask], net.bounds.limit)
+        labels = 0
+        while True:
+            ends, n = self._label(alpha, sigma, banned, bound, deadline, heuristic)
+            labels += n
+            ends.sort(key=lambda x: -x[1])
+            best = ends[0][1] if ends else -math.inf
+            columns, cycles = [], []
+            for arcs, rc in ends:
+                rep = self._repeated(arcs)
+                if rep is None:
+                    if len(columns) < max_columns:
+                        columns.append((arcs, rc))
+                elif len(cycles) < max_columns:
+                    cycles.append(rep)
+            if columns or not cycles or heuristic:
+                return Priced(columns, best, not heuristic, labels)
+            for cycle in cycles:                          # DSSR: forbid the repeats, price again
+                for v, inner in cycle:
+                    for u in inner:
+                        self.ng[u] |= self.bit[v]
+
+    def _repeated(self, arcs: tuple[int, ...]) -> list[tuple[int, list[int]]] | None:
+        """Repeated vertices of a path with the vertices strictly between two visits (None: elementary)."""
+        net = self.net
+        verts = [net.start] + [net.head[a] for a in arcs]
+        if net.start == net.end:
+            verts = verts[:-1]
+        pos: dict[int, int] = {}
+        out = []
+        for i, v in enumerate(verts):
+            if v in pos:
+                out.append((v, verts[pos[v] + 1:i]))
+            pos[v] = i
+        return out or None
+
+    def _label(self, alpha, sigma, banned, bound, deadline, heuristic):
+        net = self.net
+        head, dt, slope, pair, out = net.head, net.dt, net.slope, net.pair, net.out
+        to_end, limit, prune = net.bounds.to_end, net.bounds.limit, net.bounds.prune
+        end, start = net.end, net.start
+        bit, ng = self.bit, self.ng
+        closed_free = start == end and not self.pair_once      # s -> j -> s is elementary
+        ub = bound.ub
+        inv = bound.inv
+        n_grid = len(ub) - 1
+        thr = sigma + RC_EPS
+        # labels: parallel lists
+        T, P, M, V, PAR, ARC, LP = [0.0], [0.0], [bit[start]], [start], [-1], [-1], [-1]
+        dead = [False]
+        buckets: dict[int, list[int]] = {v: [] for v in out}
+        buckets[start].append(0)
+        heap = [(0.0, 0)]
+        ends = []
+        steps = 0
+        while heap:
+            t, i = heapq.heappop(heap)
+            if dead[i]:
+                continue
+            steps += 1
+            if steps & 1023 == 0 and time.perf_counter() > deadline:
+                raise OutOfTime
+            rp, mem, lastp = P[i], M[i], LP[i]
+            for a in out[V[i]]:
+                if a in banned:
+                    continue
+                j = head[a]
+                t2 = t + dt[a]
+                if pair[a] == lastp and not (closed_free and j == end):
+                    continue
+                if j == end:
+                    if t2 <= limit:
+                        rc = rp + alpha[a] - slope[a] * t2
+                        if rc > thr:
+                            ends.append((i, a, rc - sigma))
+                    continue
+                if t2 + to_end[j] > prune:
+                    continue
+                bj = bit[j]
+                if mem & bj:
+                    continue
+                rp2 = rp + alpha[a] - slope[a] * t2
+                g = int(t2 * inv)
+                if rp2 + (ub[g] if g < n_grid else 0.0) <= thr:
+                    continue
+                mem2 = (mem & ng[j]) | bj
+                bucket = buckets[j]
+                dominated = False
+                keep = []
+                for o in bucket:
+                    to, po = T[o], P[o]
+                    if to <= t2 and po >= rp2 and (heuristic or M[o] & ~mem2 == 0):
+                        dominated = True
+                        break
+                    if t2 <= to and rp2 >= po and (heuristic or mem2 & ~M[o] == 0):
+                        dead[o] = True
+                    else:
+                        keep.append(o)
+                if dominated:
+                    continue
+                if heuristic and len(keep) >= HEURISTIC_WIDTH:
+                    worst = min(keep, key=P.__getitem__)
+                    if P[worst] >= rp2:
+                        continue
+                    dead[worst] = True
+                    keep.remove(worst)
+                n = len(T)
+                T.append(t2)
+                P.append(rp2)
+                M.append(mem2)
+                V.append(j)
+                PAR.append(i)
+                ARC.append(a)
+                LP.append(pair[a])
+                dead.append(False)
+                keep.append(n)
+                buckets[j] = keep
+                heapq.heappush(heap, (t2, n))
+        paths = []
+        seen = set()
+        for i, a, rc in ends:
+            arcs = [a]
+            while ARC[i] >= 0:
+                arcs.append(ARC[i])
+                i = PAR[i]
+            key = tuple(reversed(arcs))
+            if key not in seen:
+                seen.add(key)
+                paths.append((key, rc))
+        return paths, len(T)

@@ -1,0 +1,348 @@
+"""Branch-and-price: column generation at every node, best-bound search, restricted-MIP incumbents.
+
+At a node the restricted master (:mod:`.master`) and the pricing (:mod:`.pricing`) alternate
+until no elementary route of positive reduced profit is left; the LP value is then the node's
+bound. Before that, every round whose pricing was exact for all classes gives the Lagrangian
+(Farley-type) bound ``z_RMP + Σ_g m_g · max(0, best reduced profit of g)``, so a valid upper
+bound is known at every moment (Boussier, Feillet & Gendreau 2007). Branching follows the same
+paper: first on the use of a pair (eq. 5) or vertex by a class, then on the flow of one arc by a
+class; the down branch closes the pair / vertex / arc in that class's pricing network, the up
+branch is a row of the master whose dual enters the pricing. Incumbents come from integral node
+solutions and from the restricted master solved as a MIP over all generated columns.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from taopdp.backends.bnp.completion import CompletionBound
+from taopdp.backends.bnp.master import INF, BranchRow, Column, Master
+from taopdp.backends.bnp.network import PricingNetwork
+from taopdp.backends.bnp.pricing import RC_EPS, OutOfTime, Pricer
+
+if TYPE_CHECKING:
+    from taopdp.backends.problem import ProblemData
+
+#: integrality tolerance on λ and on branching quantities
+INT_TOL = 1e-6
+#: absolute tolerance when comparing a bound with the incumbent
+OBJ_TOL = 1e-6
+
+
+@dataclass
+class UavClass:
+    """UAVs flying the same start, end, speed and budget, priced once (``uavs``: positions)."""
+
+    uavs: list[int]
+    net: PricingNetwork
+    pricer: Pricer
+    pair_pos: np.ndarray
+    vertex_pos: np.ndarray
+
+
+@dataclass(order=True)
+class Node:
+    key: float
+    seq: int
+    bound: float = field(compare=False)
+    rows: tuple[BranchRow, ...] = field(compare=False, default=())
+
+
+class BranchAndPrice:
+    """The search for one solve (see the module docstring)."""
+
+    def __init__(self, data: ProblemData, deadline: float, gap: float) -> None:
+        self.data = data
+        self.deadline = deadline
+        self.gap = gap
+        sharing = data.declaration.sharing
+        self.pair_once, self.vertex_once = sharing.pair_once, sharing.vertex_once
+        self.depots = data.depots
+        self.classes = self._classes()
+        self.counts = [len(c.uavs) for c in self.classes]
+        self.pair_rows = sorted({p for c in self.classes for p in c.net.pair}) if self.pair_once else []
+        self.vertex_rows = (sorted({h for c in self.classes for h in c.net.head if h not in self.depots})
+                            if self.vertex_once else [])
+        self._index_rows()
+        scale = sum(abs(v) + s * c.net.bounds.limit for c in self.classes for v, s in zip(c.net.value, c.net.slope,
+                                                                                        strict=True))
+        self.big_m = 10.0 * (1.0 + scale)
+        self.pool: list[Column] = []
+        self._seen: set[tuple[int, tuple[int, ...]]] = set()
+        self.best = -math.inf
+        self.best_cols: list[tuple[Column, int]] | None = None
+        self.nodes = 0
+        self.root_bound: float | None = None
+        self.mip_runs = 0
+        self.pruned = -math.inf                     # largest bound of a node pruned by the gap
+        for g, c in enumerate(self.classes):
+            for arcs in self._initial_routes(c):
+                self._add_column(g, arcs)
+
+    # -- setup ---------------------------------------------------------------------------------
+    def _classes(self) -> list[UavClass]:
+        """Identical UAVs share a class only under VERTEX_ONCE when no other depot lies on their
+        routes (then integral arc flows imply integral routes); otherwise one class per UAV."""
+        groups: dict[tuple, list[int]] = {}
+        for k, b in enumerate(self.data.uavs):
+            u = b.uav
+            groups.setdefault((u.start, u.end, u.speed, u.budget), []).append(k)
+        out = []
+        for ks in groups.values():
+            b = self.data.uavs[ks[0]]
+            others = self.depots - {b.uav.start, b.uav.end}
+            share = self.vertex_once and not (others & set(b.live))
+            net = PricingNetwork.build(self.data, b)
+            parts = [ks] if share else [[k] for k in ks]
+            for part in parts:
+                pricer = Pricer(net, self.pair_once, group_by_pair=self.pair_once)
+                out.append(UavClass(part, net, pricer, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)))
+        return out
+
+    def _index_rows(self) -> None:
+        n_cls = len(self.classes)
+        pair_at = {p: n_cls + i for i, p in enumerate(self.pair_rows)}
+        off = n_cls + len(self.pair_rows)
+        vertex_at = {v: off + i for i, v in enumerate(self.vertex_rows)}
+        self.n_fixed_rows = off + len(self.vertex_rows)
+        sentinel = -1                                     # y is extended by one trailing 0
+        for c in self.classes:
+            c.pair_pos = np.array([pair_at.get(p, sentinel) for p in c.net.pair], dtype=np.int64)
+            c.vertex_pos = np.array([vertex_at.get(h, sentinel) for h in c.net.head], dtype=np.int64)
+
+    def _initial_routes(self, c: UavClass) -> list[tuple[int, ...]]:
+        """The stay route of a closed tour, and a quickest s -> e path."""
+        net, b = c.net, c.net.bounds
+        routes: list[tuple[int, ...]] = []
+        if net.start == net.end:
+            routes.append(())
+            return routes
+        v, arcs, seen = net.start, [], {net.start}
+        while v != net.end:
+            cand = [a for a in net.out[v] if net.head[a] not in seen]
+            if not cand:
+                return routes
+            a = min(cand, key=lambda a: net.dt[a] + b.to_end[net.head[a]])
+            arcs.append(a)
+            v = net.head[a]
+            seen.add(v)
+        if net.route_cost(arcs)[1] <= b.limit:
+            routes.append(tuple(arcs))
+        return routes
+
+    def _add_column(self, g: int, arcs: tuple[int, ...]) -> Column | None:
+        if (g, arcs) in self._seen:
+            return None
+        net = self.classes[g].net
+        cost, t = net.route_cost(arcs)
+        if t > net.bounds.limit:
+            return None
+        self._seen.add((g, arcs))
+        heads = [net.head[a] for a in arcs]
+        col = Column(g, arcs, tuple(net.edge[a] for a in arcs), (net.start, *heads), cost,
+                     frozenset(net.pair[a] for a in arcs), frozenset(h for h in heads if h not in self.depots))
+        self.pool.append(col)
+        return col
+
+    def trivial_bound(self) -> float:
+        """Σ_g m_g · (completion bound of the whole route with zero duals)."""
+        total = 0.0
+        for c, m in zip(self.classes, self.counts, strict=True):
+            p = c.pricer
+            cb = CompletionBound(p.groups, np.asarray(c.net.value), p.beta, p.dt, c.net.bounds.limit)
+            total += m * cb.at(0.0)
+        return total
+
+    # -- the search ----------------------------------------------------------------------------
+    def run(self) -> tuple[bool, float]:
+        """Search until proven or out of time; (finished, upper bound)."""
+        open_: list[Node] = []
+        seq = 0
+        root = Node(-math.inf, seq, math.inf)
+        heapq.heappush(open_, root)
+        current_bound = self.trivial_bound()
+        last_mip = 0
+        try:
+            while open_:
+                node = heapq.heappop(open_)
+                if node.bound <= self._threshold():
+                    self.pruned = max(self.pruned, node.bound)
+                    continue
+                self._current = node.bound if node.rows else current_bound
+                bound, x, master = self._process(node)
+                self.nodes += 1
+                if not node.rows:
+                    self.root_bound = bound
+                    self._incumbent_mip(0.5 * self._left(), 10.0)
+                    last_mip = self.nodes
+                if x is None or bound <= self._threshold():
+                    self.pruned = max(self.pruned, bound)
+                    continue
+                split = self._branch(master, x)
+                if split is None:
+                    self._record(master, x)
+                    continue
+                for rows in split:
+                    seq += 1
+                    heapq.heappush(open_, Node(-bound, seq, bound, node.rows + rows))
+                if self.nodes - last_mip >= 20:
+                    self._incumbent_mip(0.25 * self._left(), 5.0)
+                    last_mip = self.nodes
+        except OutOfTime:
+            pending = max((n.bound for n in open_), default=-math.inf)
+            return False, max(self.best, pending, self._current)
+        return True, max(self.best, self.pruned)
+
+    def _left(self) -> float:
+        return self.deadline - time.perf_counter()
+
+    def _threshold(self) -> float:
+        b = self.best
+        return b + max(OBJ_TOL, self.gap * abs(b)) if math.isfinite(b) else -math.inf
+
+    def _process(self, node: Node) -> tuple[float, list[float] | None, Master]:
+        """Column generation at one node: (bound, λ or None when infeasible / pruned, master)."""
+        banned = self._banned(node.rows)
+        rows = [r for r in node.rows if r.hi > 0]
+        master = Master(self.counts, self.pair_rows, self.vertex_rows, rows, self.big_m)
+        master.add([c for c in self.pool if not (banned[c.cls] and banned[c.cls].intersection(c.arcs))])
+        bound = node.bound
+        m_total = sum(self.counts)
+        while True:
+            ok, obj, x, y = master.solve_lp()
+            if not ok:
+                return -math.inf, None, master
+            new, lagrange = self._price(master, y, rows, banned)
+            if lagrange is not None:
+                bound = min(bound, obj + lagrange + RC_EPS * m_total)
+                self._current = min(self._current, bound)
+            if not new:
+                bound = min(bound, obj + RC_EPS * m_total)
+                break
+            if bound <= self._threshold():
+                return bound, None, master
+            master.add(new)
+        artificial = sum(x[g] for g in range(len(self.classes)))
+        if artificial > INT_TOL:
+            return -math.inf, None, master
+        return bound, x, master
+
+    def _banned(self, rows: tuple[BranchRow, ...]) -> list[frozenset[int]]:
+        out: list[set[int]] = [set() for _ in self.classes]
+        for r in rows:
+            if r.hi > 0:
+                continue
+            net = self.classes[r.cls].net
+            if r.kind == "pair":
+                out[r.cls].update(a for a, p in enumerate(net.pair) if p == r.key)
+            elif r.kind == "vertex":
+                out[r.cls].update(a for a in range(net.n_arcs) if r.key in (net.head[a], net.tail[a]))
+            else:
+                out[r.cls].update(a for a, k in enumerate(net.edge) if k == r.key)
+        return [frozenset(s) for s in out]
+
+    def _price(self, master: Master, y: list[float], rows: list[BranchRow],
+               banned: list[frozenset[int]]) -> tuple[list[Column], float | None]:
+        """New columns, and Σ_g m_g max(0, best reduced profit) when every class was priced exactly."""
+        yext = np.append(np.asarray(y), 0.0)
+        sigma, _, _, rho = master.duals(y)
+        new: list[Column] = []
+        lagrange = 0.0
+        exact_all = True
+        for g, c in enumerate(self.classes):
+            net = c.net
+            alpha = np.asarray(net.value) - yext[c.pair_pos] - yext[c.vertex_pos]
+            for r, d in zip(rows, rho, strict=True):
+                if r.cls == g and d != 0.0:
+                    alpha -= d * self._row_arcs(net, r)
+            alpha = alpha.tolist()
+            found = c.pricer.price(alpha, sigma[g], banned[g], self.deadline, heuristic=True)
+            if not found.columns:
+                found = c.pricer.price(alpha, sigma[g], banned[g], self.deadline, heuristic=False)
+            if found.exact:
+                lagrange += self.counts[g] * max(0.0, found.best)
+            else:
+                exact_all = False
+            for arcs, _ in found.columns:
+                col = self._add_column(g, arcs)
+                if col is not None:
+                    new.append(col)
+        return new, (lagrange if exact_all else None)
+
+    @staticmethod
+    def _row_arcs(net: PricingNetwork, r: BranchRow) -> np.ndarray:
+        if r.kind == "pair":
+            return np.array([p == r.key for p in net.pair], dtype=float)
+        if r.kind == "vertex":
+            return np.array([h == r.key for h in net.head], dtype=float)
+        return np.array([k == r.key for k in net.edge], dtype=float)
+
+    # -- branching and incumbents --------------------------------------------------------------
+    def _branch(self, master: Master, x: list[float]) -> list[tuple[BranchRow, ...]] | None:
+        """Two children on the most fractional class usage (pair / vertex, then edge); None: integral."""
+        usage: dict[tuple[int, str, int], float] = {}
+        lam_frac = False
+        for col, v in zip(master.columns, x, strict=True):
+            if col is None or v <= INT_TOL:
+                continue
+            lam_frac |= abs(v - round(v)) > INT_TOL
+            keys = [("edge", k) for k in col.edges]
+            if self.pair_once:
+                keys += [("pair", p) for p in col.pairs]
+            if self.vertex_once:
+                keys += [("vertex", h) for h in col.visits]
+            for kind, key in keys:
+                usage[col.cls, kind, key] = usage.get((col.cls, kind, key), 0.0) + v
+        if not lam_frac:
+            return None
+        best, pick = None, None
+        for rank in (("pair", "vertex"), ("edge",)):
+            for (g, kind, key), f in usage.items():
+                if kind not in rank:
+                    continue
+                frac = f - math.floor(f)
+                if INT_TOL < frac < 1 - INT_TOL:
+                    score = abs(frac - 0.5)
+                    if best is None or score < best:
+                        best, pick = score, (g, kind, key, f)
+            if pick is not None:
+                break
+        if pick is None:
+            raise RuntimeError("bnp: fractional routes with integral arc flows (branching rule broken)")
+        g, kind, key, f = pick
+        return [(BranchRow(g, kind, key, 0.0, float(math.floor(f))),),
+                (BranchRow(g, kind, key, float(math.ceil(f)), INF),)]
+
+    def _record(self, master: Master, x: list[float]) -> None:
+        chosen = [(c, round(v)) for c, v in zip(master.columns, x, strict=True) if c is not None and v > 0.5]
+        value = sum(c.cost * n for c, n in chosen)
+        if value > self.best:
+            self.best, self.best_cols = value, chosen
+
+    def _incumbent_mip(self, budget: float, cap: float) -> None:
+        limit = min(budget, cap)
+        if limit <= 0.05:
+            return
+        self.mip_runs += 1
+        mip = Master(self.counts, self.pair_rows, self.vertex_rows, [], self.big_m, artificial=False)
+        mip.add(self.pool)
+        got = mip.solve_mip(limit)
+        if got is not None:
+            self._record(mip, got[1])
+
+    def plan_routes(self) -> list[tuple[int, tuple[int, ...]]] | None:
+        """(UAV position, vertices) of the incumbent, or None."""
+        if self.best_cols is None:
+            return None
+        free = {g: list(c.uavs) for g, c in enumerate(self.classes)}
+        out = []
+        for col, n in self.best_cols:
+            for _ in range(n):
+                out.append((free[col.cls].pop(0), col.vertices))
+        return out
