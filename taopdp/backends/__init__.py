@@ -19,6 +19,7 @@ BACKENDS: dict[str, str] = {
     "cpsat": "taopdp.backends.cpsat:CpSatBackend",
     "enum": "taopdp.backends.enumeration:EnumBackend",
     "greedy": "taopdp.backends.greedy:GreedyBackend",
+    "bnp": "taopdp.backends.bnp:BnpBackend",
 }
 
 
