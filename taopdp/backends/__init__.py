@@ -18,7 +18,7 @@ BACKENDS: dict[str, str] = {
     "highs": "taopdp.backends.pyomo_milp:HighsBackend",
     "cpsat": "taopdp.backends.cpsat:CpSatBackend",
     "enum": "taopdp.backends.enumeration:EnumBackend",
-    "greedy": "taopdp.backends.greedy:GreedyBackend",
+    "greedy": "taopdp.backends.heuristic:GreedyBackend",
     "bnp": "taopdp.backends.bnp:BnpBackend",
 }
 

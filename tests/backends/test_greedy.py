@@ -1,8 +1,10 @@
-"""The ``greedy`` heuristic backend: feasibility, determinism, incremental values, quality.
+"""The ``greedy`` heuristic backend (taopdp.backends.heuristic): feasibility, determinism,
+delta evaluators, swappable acceptance / perturbation, quality.
 
 Brute force (every combination of budget-feasible simple paths) gives the optimum of small random
 instances; greedy must never exceed it and should usually reach it. The Sioux Falls optimum of
-TAOP-DP is recomputed here by enumerating both UAVs' paths (~1000 each).
+TAOP-DP is recomputed here by enumerating both UAVs' paths (~1000 each). Every delta a move
+reports is checked against the declaration's ``evaluate`` for every term type.
 """
 
 from __future__ import annotations
@@ -11,14 +13,23 @@ import csv
 import itertools
 import math
 import random
+from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from taopdp.backends import get_backend
-from taopdp.backends.greedy import GreedyBackend, Search
-from taopdp.formulations import get_formulation
+from taopdp.backends.heuristic import GreedyBackend
+from taopdp.backends.heuristic.acceptance import ThresholdAcceptance, improving_only
+from taopdp.backends.heuristic.evaluators import Sum
+from taopdp.backends.heuristic.moves import Exchanges, Replace, TwoOpt
+from taopdp.backends.heuristic.perturbation import Ruin
+from taopdp.backends.heuristic.search import Search
+from taopdp.backends.heuristic.start import start_routes
+from taopdp.backends.problem import ProblemData
+from taopdp.errors import UnsupportedError
+from taopdp.formulations import PAIR_ONCE, REPEATABLE, VERTEX_ONCE, compose, get_formulation
+from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, VertexPrize
 from taopdp.instance import UAV, Instance, load_instance
 from taopdp.network import Edge, Node, RoadNetwork
 from taopdp.plan import Plan, Route, SolutionStatus, SolveOptions, TerminationCondition
@@ -27,7 +38,19 @@ from taopdp.verify import verify_plan
 ROOT = Path(__file__).resolve().parents[2]
 SIOUX = ROOT / "instances" / "sioux.json"
 CHAO = ROOT / "data" / "benchmarks" / "top_chao1996"
-FORMULATIONS = ("taop-dp", "taop", "otop-rv", "top")
+FORMULATIONS = ("taop-dp", "taop", "otop-rv", "top", "top-dp")
+#: one declaration per term type and variant, and sums of two terms
+DECLARED = {
+    "pair-decay": compose("pair-decay", PairProfit(decay=True), sharing=PAIR_ONCE),
+    "pair": compose("pair", PairProfit(decay=False), sharing=PAIR_ONCE),
+    "pair-decay-rv": compose("pair-decay-rv", PairProfit(decay=True), sharing=REPEATABLE),
+    "repeated": compose("repeated", RepeatedPairProfit(beta=0.8), sharing=REPEATABLE),
+    "prize": compose("prize", VertexPrize(decay=False), sharing=VERTEX_ONCE),
+    "prize-decay": compose("prize-decay", VertexPrize(decay=True), sharing=VERTEX_ONCE),
+    "pair+prize": compose("pair+prize", PairProfit(decay=True), VertexPrize(decay=False), sharing=PAIR_ONCE),
+    "prize-decay+pair": compose("prize-decay+pair", VertexPrize(decay=True), PairProfit(decay=False),
+                                sharing=VERTEX_ONCE),
+}
 
 
 # -- instance builders ---------------------------------------------------------------------------
@@ -128,9 +151,26 @@ def sioux_taop_dp_optimum(inst: Instance) -> float:
     return best
 
 
-def solve(inst, name, seed=0, **opts):
-    form = get_formulation(name)
-    res = get_backend("greedy").solve(inst, form, SolveOptions(seed=seed, **opts))
+def search_for(inst, form, **kw) -> Search:
+    """A search on ``inst`` for ``form``'s declaration (the backend's own construction)."""
+    return GreedyBackend(**kw).search(ProblemData.build(inst, form.declare()))
+
+
+def started(inst, form, **kw) -> Search | None:
+    """:func:`search_for` with its start plan set, ``None`` if there is none."""
+    s = search_for(inst, form, **kw)
+    if s.problem.unreachable_uavs():
+        return None
+    routes = start_routes(s.problem)
+    if routes is None:
+        return None
+    s.state.set_routes(routes)
+    return s
+
+
+def solve(inst, name, seed=0, backend=None, **opts):
+    form = get_formulation(name) if isinstance(name, str) else name
+    res = (backend or get_backend("greedy")).solve(inst, form, SolveOptions(seed=seed, **opts))
     if res.plan is not None:
         verdict = verify_plan(inst, form, res.plan, res.objective)
         assert verdict.ok, verdict.violations
@@ -145,19 +185,32 @@ def test_registered_and_declared():
     assert b.formulations == frozenset(FORMULATIONS)
 
 
-@pytest.mark.parametrize("name", FORMULATIONS)
+def test_objective_compiled_per_term():
+    """One evaluator per term, a Sum for several; a decaying prize needs vertex-once sharing."""
+    inst = random_instance(random.Random(1), 6, 2)
+    assert not isinstance(search_for(inst, get_formulation("top-dp")).objective, Sum)
+    s = search_for(inst, DECLARED["pair+prize"])
+    assert isinstance(s.objective, Sum) and len(s.objective.parts) == 2 and s.objective.time_dependent
+    bad = compose("prize-decay-rv", VertexPrize(decay=True), sharing=REPEATABLE)
+    with pytest.raises(UnsupportedError, match=r"VertexPrize\(decay=True\) without the vertex-once"):
+        solve(inst, bad)
+    assert not get_backend("greedy").supports(bad)
+
+
+@pytest.mark.parametrize("name", list(FORMULATIONS) + list(DECLARED))
 def test_incremental_value_matches_evaluate(name):
     """The search's own objective equals formulation.evaluate in every visited state."""
     rng = random.Random(7)
-    form = get_formulation(name)
+    form = DECLARED.get(name) or get_formulation(name)
+    perturb = Ruin()
     for trial in range(6):
         inst = random_instance(rng, 7, 2, closed=trial % 3 == 0)
-        s = Search(inst, form)
-        if s.unreachable_uavs() or not s.initial():
+        s = started(inst, form)
+        if s is None:
             continue
         for step in range(8):
             if step % 2:
-                s.ruin(rng)
+                perturb(s, rng)
             else:
                 s.improve(step == 0, math.inf, rng, 0.5)
             plan = s.plan()
@@ -281,7 +334,8 @@ def test_same_seed_same_plan():
         assert a.plan == b.plan and a.objective == b.objective
     rng = random.Random(5)
     inst = random_instance(rng, 8, 2)
-    assert solve(inst, "top", seed=11).plan == solve(inst, "top", seed=11).plan
+    for name in ("top", "top-dp"):
+        assert solve(inst, name, seed=11).plan == solve(inst, name, seed=11).plan
 
 
 def test_time_limit_returns_the_start_plan():
@@ -311,50 +365,168 @@ def test_dense_moves_match_the_generic_search():
     net = RoadNetwork(nodes, edges, crs="xy")
     inst = Instance("dense", net, (UAV("a", 0, 13, 1.0, 60.0), UAV("b", 0, 13, 1.0, 60.0)),
                     (0.0,) * len(edges), prizes={i: float(rng.randint(1, 9)) for i in range(1, 13)})
-    s = Search(inst, get_formulation("top"), max_interior=1, max_span=3)
-    assert s.dense
-    s.set_routes([[0, 3, 7, 1, 13], [0, 5, 2, 13]])
-    free = np.array([y for y in range(s.n) if s.prize[y] > 0 and not s.vc[y]], dtype=int)
+    s = search_for(inst, get_formulation("top"), max_interior=1, max_span=3)
+    assert s.dense is not None and s.two_opt.dense is s.dense
+    st = s.state
+    st.set_routes([[0, 3, 7, 1, 13], [0, 5, 2, 13]])
+    free = s.dense.free(st)
     for k in range(2):
         for ratio in (False, True):
-            fast = s.dense_node_best(k, ratio, -math.inf, free, None, 0.0)
-            slow = [s.best_segment(k, p, q, ratio, -math.inf) for p, q in s.segments(k)]
-            slow = max((c for c in slow if c is not None), key=lambda c: c[0], default=None)
+            fast = s.dense.best(st, k, ratio, -math.inf, free, None, 0.0)
+            slow = [s.segments.best(st, k, p, q, ratio, -math.inf) for p, q in s.segments.segments(st, k)]
+            slow = max((c for c in slow if c is not None), key=lambda c: c.key, default=None)
             assert (fast is None) == (slow is None)
             if fast is not None:
-                assert fast[0][0] == pytest.approx(slow[0], rel=1e-9)
+                assert fast.key == pytest.approx(slow.key, rel=1e-9)
         # 2-opt: brute force over reversals
-        r = s.routes[k]
-        best = min((s._length(r[:p + 1] + r[q - 1:p:-1] + r[q:]) - s.cum[k][-1], p, q)
+        r = st.routes[k]
+        best = min((s.problem.length(r[:p + 1] + r[q - 1:p:-1] + r[q:]) - st.cum[k][-1], p, q)
                    for p in range(len(r) - 3) for q in range(p + 3, len(r)))
-        got = s.two_opt(k, -math.inf)
-        assert got[2] == pytest.approx(best[0])
+        got = s.two_opt.best(st, k, -math.inf)
+        assert got.dlen == pytest.approx(best[0])
+        generic = TwoOpt(s.objective).best(st, k, -math.inf)      # the loop over reversals
+        assert generic.dlen == pytest.approx(best[0]) and generic.gain == 0.0
 
 
-def test_dense_search_states_are_consistent():
-    """TOP on a complete graph (vectorised moves, cached between sweeps): every state feasible,
-    its value equal to evaluate, and a local optimum stays one when the cache is dropped."""
-    rng = random.Random(9)
-    pts = [(rng.uniform(0, 30), rng.uniform(0, 30)) for _ in range(25)]
+def complete_instance(rng, n, m, budget, decay=None):
+    pts = [(rng.uniform(0, 30), rng.uniform(0, 30)) for _ in range(n)]
     edges = tuple(Edge(f"{a}-{b}", a, b, math.dist(pts[a], pts[b]))
-                  for a in range(25) for b in range(25) if a != b)
+                  for a in range(n) for b in range(n) if a != b)
     net = RoadNetwork(tuple(Node(i, *p) for i, p in enumerate(pts)), edges, crs="xy")
-    inst = Instance("dense", net, tuple(UAV(f"u{k}", 0, 24, 1.0, 70.0) for k in range(3)),
-                    (0.0,) * len(edges), prizes={i: float(rng.randint(1, 9)) for i in range(1, 24)})
-    form = get_formulation("top")
-    s = Search(inst, form)
-    assert s.dense and s.initial()
+    return Instance("dense", net, tuple(UAV(f"u{k}", 0, n - 1, 1.0, budget) for k in range(m)),
+                    (0.0,) * len(edges), prizes={i: float(rng.randint(1, 9)) for i in range(1, n - 1)},
+                    decay=decay if decay is not None else 900.0)
+
+
+@pytest.mark.parametrize("name", ["top", "top-dp"])
+def test_dense_search_states_are_consistent(name):
+    """TOP on a complete graph (vectorised moves, cached between sweeps) and TOP-DP (generic
+    moves there: the vectorised ones assume no decay): every state feasible, its value equal to
+    evaluate, and a local optimum stays one when the cache is dropped."""
+    rng = random.Random(9)
+    inst = complete_instance(rng, 25, 3, 70.0, decay=140.0)
+    form = get_formulation(name)
+    s = started(inst, form)
+    assert s is not None and s.problem.dense
+    assert (s.dense is not None) == (name == "top")
+    perturb = Ruin()
     for step in range(10):
         if step % 2:
-            s.ruin(rng)
+            perturb(s, rng)
         else:
             assert s.improve(step % 4 == 0, math.inf, rng, 0.5)
             if step % 4:
-                s._dense_cache.clear()
+                if s.dense is not None:
+                    s.dense.reset()
                 assert s.sweep(False) is None
         plan = s.plan()
         assert not form.violations(inst, plan)
         assert s.value() == pytest.approx(form.evaluate(inst, plan))
+
+
+def applied(s: Search, move) -> Plan:
+    """The plan after ``move``; the state is left unchanged."""
+    saved = s.state.copy_routes()
+    move.apply(s.state)
+    plan = s.plan()
+    s.state.set_routes(saved)
+    return plan
+
+
+@pytest.mark.parametrize("name", list(DECLARED) + ["top-dp"])
+def test_move_deltas_match_evaluate(name):
+    """Every move's reported gain equals the change of ``evaluate`` (delta evaluators of each term
+    type: segment replacements for every segment, 2-opt, route exchanges; also on dense graphs)."""
+    form = DECLARED.get(name) or get_formulation(name)
+    rng = random.Random(11)
+    checked = 0
+    for trial in range(8):
+        inst = (complete_instance(rng, 9, 2, 60.0, decay=80.0) if trial % 4 == 3 else
+                random_instance(rng, 7, 2, closed=trial % 3 == 0))
+        s = started(inst, form, max_interior=2, max_span=3)
+        if s is None:
+            continue
+        st, perturb = s.state, Ruin()
+        for step in range(3):
+            before = form.evaluate(inst, s.plan())
+            assert not form.violations(inst, s.plan()), (trial, step)
+            assert s.value() == pytest.approx(before, abs=1e-9)
+            moves = [s.segments.best(st, k, p, q, False, -math.inf)
+                     for k in range(len(st.routes)) for p, q in s.segments.segments(st, k)]
+            moves += [TwoOpt(s.objective).best(st, k, -math.inf) for k in range(len(st.routes))]
+            moves += list(Exchanges(s.objective).all(st))
+            for m in moves:
+                if m is None:
+                    continue
+                plan = applied(s, m)
+                assert not form.violations(inst, plan), (m, form.violations(inst, plan))
+                assert form.evaluate(inst, plan) - before == pytest.approx(m.gain, abs=1e-9), m
+                assert m.dlen == pytest.approx(sum(st.problem.length(r) for r in _routes(s, plan))
+                                               - sum(c[-1] for c in st.cum), abs=1e-9)
+                checked += 1
+            s.improve(step == 0, math.inf, rng, 0.5)
+            perturb(s, rng)
+    assert checked > 50
+
+
+def _routes(s: Search, plan: Plan) -> list[list[int]]:
+    idx = {v: i for i, v in enumerate(s.problem.ids)}
+    return [[idx[v] for v in r.vertices] for r in plan.routes]
+
+
+def test_dense_prize_moves_are_exact_gains():
+    """The vectorised TOP moves report the change of evaluate."""
+    rng = random.Random(4)
+    inst = complete_instance(rng, 16, 2, 60.0)
+    form = get_formulation("top")
+    s = started(inst, form)
+    s.improve(True, math.inf)
+    before = form.evaluate(inst, s.plan())
+    for k in range(2):
+        m = s.dense.best(s.state, k, False, -math.inf, s.dense.free(s.state), None, 0.0)
+        assert isinstance(m, Replace)
+        assert form.evaluate(inst, applied(s, m)) - before == pytest.approx(m.gain, abs=1e-9)
+
+
+class Recorder:
+    """An acceptance criterion that records its decisions."""
+
+    def __init__(self, inner):
+        self.inner, self.calls = inner, []
+
+    def __call__(self, candidate, current, best, it, n):
+        ok = self.inner(candidate, current, best, it, n)
+        self.calls.append((candidate, current, ok))
+        return ok
+
+
+def test_acceptance_is_swappable():
+    """Threshold acceptance keeps some worse plans; accept-only-improvements never does, takes
+    another path (its log differs) and still returns a verified plan."""
+    inst = load_instance(SIOUX)
+    runs = {}
+    for label, inner in (("threshold", ThresholdAcceptance()), ("improving", improving_only)):
+        rec = Recorder(inner)
+        res = solve(inst, "taop-dp", seed=2, backend=GreedyBackend(accept=rec))
+        assert res.plan is not None and rec.calls
+        runs[label] = (res, rec.calls)
+    assert any(ok and c < cur for c, cur, ok in runs["threshold"][1])
+    assert not any(ok and c <= cur for c, cur, ok in runs["improving"][1])
+    assert runs["threshold"][0].log != runs["improving"][0].log
+    assert runs["improving"][0].objective <= sioux_taop_dp_optimum(inst) + 1e-9
+
+
+def test_perturbation_is_swappable():
+    """A perturbation that does nothing leaves the ILS at its first local optimum."""
+    inst = load_instance(SIOUX)
+    calls = []
+
+    def idle(search, rng):
+        calls.append(len(search.state.routes))
+
+    res = solve(inst, "taop-dp", seed=0, backend=GreedyBackend(perturb=idle, patience=5))
+    assert len(calls) == 5 and res.plan is not None
+    assert res.objective == pytest.approx(float(res.log.split("local optimum ")[1].split()[0]), abs=1e-6)
 
 
 def test_chao_instance_near_best_known():
@@ -363,3 +535,7 @@ def test_chao_instance_near_best_known():
     inst = chao_instance(CHAO / "p1.2.h.txt")
     res = solve(inst, "top", seed=0)
     assert known["p1.2.h"] * 0.95 <= res.objective <= known["p1.2.h"]
+    # top-dp on the same file: every prize decays, so below the TOP value; same seed, same plan
+    inst = replace(inst, decay=2 * inst.uavs[0].budget)
+    a, b = solve(inst, "top-dp", seed=0), solve(inst, "top-dp", seed=0)
+    assert a.plan == b.plan and 0 < a.objective < res.objective
