@@ -279,7 +279,7 @@ def import_tntp(
 
 @app.command()
 def instances() -> None:
-    """List the shipped instances; any command that takes an instance file also takes their names."""
+    """List the shipped instances; solve, verify and compare take their names in place of a file."""
     from taopdp.library import entries
 
     table = Table("name", "nodes", "edges", "UAVs", "description")
