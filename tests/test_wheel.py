@@ -48,7 +48,8 @@ def installed(tmp_path_factory) -> Path:
     py = venv / "bin" / "python"
     purelib = Path(_run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                         base).stdout.strip())
-    (purelib / "taopdp-test-deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    here = dict.fromkeys(sysconfig.get_paths()[k] for k in ("purelib", "platlib"))      # this environment's
+    (purelib / "taopdp-test-deps.pth").write_text("".join(f"{d}\n" for d in here))
     _run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps", "--no-index", str(wheel)],
          base)
     return venv / "bin"
