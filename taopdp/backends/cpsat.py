@@ -70,10 +70,13 @@ Termination
 -----------
 CP-SAT OPTIMAL → OPTIMAL: proved optimal, or — with ``options.gap`` — proved within the requested
 relative gap (CP-SAT reports OPTIMAL when ``relative_gap_limit`` stops it; the reported bound shows
-the remaining gap). FEASIBLE / UNKNOWN → TIME_LIMIT only when ``options.time_limit`` was set and the
-solver's wall time reached it; any other stop (a limit in :attr:`CpSatBackend.PARAMETERS` such as
-``max_deterministic_time``) → COMPLETED: the search ended without a proof and without hitting
-the time limit. CP-SAT's own SIGINT handler is switched off (``catch_sigint_signal = False``):
+the remaining gap). FEASIBLE / UNKNOWN → TIME_LIMIT only when ``options.time_limit`` was set and
+either nothing else could stop the search (no other stop criterion among
+:attr:`CpSatBackend.PARAMETERS`; CP-SAT may stop up to a third of a very short limit early, so the
+clock alone cannot tell) or the time spent in ``CpSolver.solve`` reached the limit; any other stop
+(e.g. ``stop_after_first_solution`` or ``max_deterministic_time`` in PARAMETERS, without the time
+limit reached) → COMPLETED: the search ended without a proof and without hitting the time
+limit. CP-SAT's own SIGINT handler is switched off (``catch_sigint_signal = False``):
 Ctrl-C stops the search and raises :class:`KeyboardInterrupt` — an interrupted solve returns
 nothing.
 """
@@ -83,6 +86,7 @@ from __future__ import annotations
 import math
 import signal
 import threading
+import time
 from functools import cache
 from typing import TYPE_CHECKING
 
@@ -97,6 +101,11 @@ if TYPE_CHECKING:
     from taopdp.formulations.model import Declaration
     from taopdp.formulations.terms import Term
     from taopdp.plan import SolveOptions
+
+
+#: SatParameters fields that can end a search before the time limit without a proof
+_OTHER_STOPS = frozenset({"max_deterministic_time", "max_number_of_conflicts", "max_memory_in_mb",
+                          "stop_after_first_solution", "stop_after_presolve", "stop_after_root_propagation"})
 
 
 @cache
@@ -332,13 +341,13 @@ class CpSatBackend(Backend):
     def model_parameters(declaration: Declaration) -> dict[str, object]:
         """CP-SAT parameters chosen by the model's content.
 
-        A decaying :class:`PairProfit` (eq. 1) brings the enforced time equalities and z
-        variables whose LP relaxation is weak (big-M) and only slows the search: without the LP
-        (``linearization_level`` 0) Sioux Falls taop-dp solves in ≈ 2 s instead of ≈ 15–35 s
-        (1 worker, measured). RepeatedPairProfit is the other way round (≈ 1 s with the LP, ≈ 10 s
-        without), so everything else keeps the default.
+        A decaying term brings the arrival times with their enforced equalities (and z or g
+        variables) whose LP relaxation is weak (big-M) and only slows the search: without the LP
+        (``linearization_level`` 0) Sioux Falls taop-dp solves in ≈ 2 s instead of ≈ 15–35 s,
+        Chao p2.2.c top-dp (c = T) in 4 s instead of 27 s (1 worker, measured). Without decay
+        the LP helps (Sioux otop-rv ≈ 1 s with it, ≈ 10 s without): the default is kept.
         """
-        return {"linearization_level": 0} if _edge_finish(declaration) else {}
+        return {"linearization_level": 0} if _decays(declaration) else {}
 
     # ------------------------------------------------------------------------------------------
     def _solve(self, data: ProblemData, options: SolveOptions) -> RawSolution:
@@ -398,7 +407,9 @@ class CpSatBackend(Backend):
             p.log_search_progress = True
             p.log_to_stdout = False
             solver.log_callback = lines.append
+        t0 = time.perf_counter()
         status = _interruptible_solve(solver, model)
+        elapsed = time.perf_counter() - t0
         log = "\n".join(lines + [solver.response_stats()])
 
         if status == cp_model.INFEASIBLE:
@@ -409,7 +420,8 @@ class CpSatBackend(Backend):
                                message=f"cpsat: model invalid: {model.validate()}")
         if status == cp_model.OPTIMAL:
             term = TerminationCondition.OPTIMAL
-        elif options.time_limit is not None and solver.wall_time >= 0.99 * options.time_limit:
+        elif options.time_limit is not None and (elapsed >= options.time_limit
+                                                 or not _OTHER_STOPS.intersection(self.PARAMETERS)):
             term = TerminationCondition.TIME_LIMIT
         else:
             term = TerminationCondition.COMPLETED

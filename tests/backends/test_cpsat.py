@@ -152,8 +152,6 @@ def test_time_limit(backend):
     inst = load_instance(SIOUX)
     res = backend.solve(inst, get_formulation("taop-dp"), SolveOptions(threads=1, time_limit=0.05))
     assert res.termination in (TerminationCondition.TIME_LIMIT, TerminationCondition.OPTIMAL)
-    if res.termination is TerminationCondition.TIME_LIMIT:
-        assert res.wall_time >= 0.05 * 0.99
     if res.plan is None:
         assert res.bound is None and res.status is SolutionStatus.NO_SOLUTION
     else:
@@ -176,10 +174,11 @@ def test_other_stop_is_completed():
     b = CpSatBackend()
     b.PARAMETERS = {"stop_after_first_solution": True}
     inst = load_instance(SIOUX)
-    res = b.solve(inst, get_formulation("taop-dp"), SolveOptions(threads=1))
-    assert res.termination is TerminationCondition.COMPLETED, res.message
-    assert res.status is SolutionStatus.FEASIBLE
-    assert res.bound >= SIOUX_OPTIMA["taop-dp"] - 1e-6
+    for limit in (None, 60):
+        res = b.solve(inst, get_formulation("taop-dp"), SolveOptions(threads=1, time_limit=limit))
+        assert res.termination is TerminationCondition.COMPLETED, res.message
+        assert res.status is SolutionStatus.FEASIBLE
+        assert res.bound >= SIOUX_OPTIMA["taop-dp"] - 1e-6
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
@@ -231,9 +230,10 @@ def test_sioux_optimum(backend, formulation):
 
 
 def test_parameters_follow_model_content():
-    """linearization_level 0 exactly when a decaying PairProfit is in the objective."""
+    """linearization_level 0 exactly when a term decays (arrival times in the model)."""
     params = {n: CpSatBackend.model_parameters(cls().declare()) for n, cls in FORMULATIONS.items()}
-    assert params == {"taop-dp": {"linearization_level": 0}, "taop": {}, "otop-rv": {}, "top": {}, "top-dp": {}}
+    assert params == {"taop-dp": {"linearization_level": 0}, "taop": {}, "otop-rv": {}, "top": {},
+                      "top-dp": {"linearization_level": 0}}
     mixed = compose("mix", VertexPrize(decay=True), PairProfit(decay=True), sharing=PAIR_ONCE)
     assert CpSatBackend.model_parameters(mixed.declare()) == {"linearization_level": 0}
 
