@@ -5,7 +5,8 @@ synthetic flows on the instance's edges (:mod:`taopdp.monitoring.synthetic`, 150
 the benchmark needs no SUMO dataset; set ``TAOPDP_BENCH_DATASET=path.npz`` to use a real one.
 ``extra_info`` splits each round's wall time into solver time (sum of the backend's
 ``Result.wall_time``) and driver overhead (the rest: weights, instance building, execution,
-estimation, MAE). Protocol and figures: docs/multi-flight.md.
+estimation, MAE). ``test_driver_20_flights_checkpointed`` adds the checkpoint (one appended,
+fsynced JSON line per flight). Protocol and figures: docs/multi-flight.md.
 """
 
 from __future__ import annotations
@@ -42,3 +43,17 @@ def test_driver_20_flights(benchmark, setting, policy):
         wall_time_mean=sum(r.wall_time for r in timed) / len(timed),
     )
     assert len(res.flights) == 20
+
+
+def test_driver_20_flights_checkpointed(benchmark, setting, tmp_path):
+    """``ours`` with a checkpoint file (removed before each round: every flight is solved)."""
+    inst, gt = setting
+    ck = tmp_path / "run.checkpoint.jsonl"
+
+    def once():
+        ck.unlink(missing_ok=True)
+        return run_policy(inst, gt, "ours", flights=20, backend="enum", checkpoint=ck)
+
+    res = benchmark.pedantic(once, rounds=3, iterations=1, warmup_rounds=1)
+    benchmark.extra_info.update(mae=res.mae, checkpoint_bytes=ck.stat().st_size)
+    assert len(res.flights) == 20 and res.replayed == 0

@@ -130,26 +130,30 @@ def run_policy(
     )
     log_file = Checkpoint(checkpoint, CHECKPOINT_FORMAT, setup.fingerprint) if checkpoint is not None else None
     replay = _replayed_records(log_file)
-    state = MonitoringState.initial(setup)  # Step 0
+    state = MonitoringState.initial(setup)  # Step 0: nothing observed, v = 0
     records: list[FlightRecord] = []
     solver_time = 0.0
     positions = setup.rendezvous(0)
     period = setup.period
     for h in range(flights):
-        tasks = leg_tasks(setup, h, positions)  # Step 3 (for h = 0: the GVs' first rendezvous)
+        # Step 3: start where each UAV is, end at the next GV rendezvous, full budget
+        tasks = leg_tasks(setup, h, positions)
         pending = setup.events_in_leg(h)
         seg_start, segment = h * period, 0
-        while True:
+        while True:  # one pass per flight: the leg, or each segment of a leg split by rerouting
             idx = len(records)
-            # Step 2 (Step 0 for the first flight): weights from the monitoring state
+            # Step 2: w from the policy (ours: w = D · f(v), eq. 14; linear: eq. 15); Step 0: w = D_0.
+            # The flight instance charges d = w / c (eq. 1).
             weights = _weights(setup, state, seg_start, idx)
-            # Step 1: plan the flight (or replay its recorded plan) and fly it
             inst_h = flight_instance(setup, tasks, weights, idx)
+            # Step 1: solve TAOP-DP (eqs. 1-12) or OTOP-RV (eqs. 16-24), or replay the recorded plan
             if idx < len(replay):
                 plan, stats, objective = _replayed_plan(replay[idx], tasks, weights, log_file.path, idx)
             else:
                 plan, stats, objective = _solve(setup, inst_h, idx, h, segment)
             solver_time += float(stats.get("wall_time") or 0.0)
+            # Step 1, executed: fly the plan (up to a rendezvous change), observing (i, j) and (j, i)
+            # when z_ijk is reached (eqs. 11-12); other sensors' observations of the flight with it
             change = pending.pop(0) if pending else None
             seg_end = float(change.time) if change else (h + 1) * period
             last = change is None and h == flights - 1
@@ -179,8 +183,9 @@ def run_policy(
             if on_flight:
                 on_flight(rec, h + (change is None))
             if change is None:
-                positions = {t.id: t.end for t in tasks}  # Step 3: each UAV is at its rendezvous
+                positions = {t.id: t.end for t in tasks}  # each UAV is at its rendezvous
                 break
+            # rerouting: every UAV re-plans from its restart vertex with the remaining budget
             tasks = tasks_after_change(setup, tasks, flown.restarts, change, h)
             seg_start, segment = float(change.time), segment + 1
 
