@@ -61,7 +61,7 @@ class Problem:
     def __init__(self, data: ProblemData) -> None:
         inst = data.instance
         net = inst.network
-        self.data, self.instance, self.sharing = data, inst, data.declaration.sharing
+        self.instance, self.sharing = inst, data.declaration.sharing
         self.ids = list(net.node_ids)
         idx = {v: i for i, v in enumerate(self.ids)}
         self.n = n = len(self.ids)
