@@ -1,5 +1,7 @@
-"""Exact enumeration backend ``enum``: hand-checked optima, infeasibility, closed tours, the
-Sioux Falls optima, refusal above MAX_PATHS, and random small instances against brute force."""
+"""Exact enumeration backend ``enum``: hand-checked optima (incl. top-dp), infeasibility, closed
+tours, the Sioux Falls optima, refusal above MAX_PATHS (counted, and estimated at once on a city
+network), unsupported term combinations, and random small instances against brute force
+(shipped formulations and composed ones)."""
 
 from __future__ import annotations
 
@@ -13,12 +15,18 @@ import pytest
 from tiny_instances import kite, random_instance, square, u
 
 from taopdp.backends.enumeration import EnumBackend
+from taopdp.backends.problem import ProblemData
+from taopdp.errors import UnsupportedError
 from taopdp.formulations import get_formulation
+from taopdp.formulations.base import compose
+from taopdp.formulations.model import PAIR_ONCE, REPEATABLE, VERTEX_ONCE, Sharing
+from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, VertexPrize
 from taopdp.instance import UAV, Instance, load_instance
 from taopdp.plan import Plan, Route, SolutionStatus, SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
 
-SIOUX = Path(__file__).resolve().parents[2] / "instances" / "sioux.json"
+INSTANCES = Path(__file__).resolve().parents[2] / "instances"
+SIOUX = INSTANCES / "sioux.json"
 F1 = 0.5 ** 0.8
 
 
@@ -117,7 +125,8 @@ def test_sioux_optima(backend):
         assert verify_plan(inst, form, res.plan, res.objective).ok
         assert res.objective == pytest.approx(value, abs=1e-8), name
         assert res.wall_time < 10
-    ps = backend.paths(inst, get_formulation("taop-dp"), inst.uavs[0])
+    data = ProblemData.build(inst, get_formulation("taop-dp").declare())
+    ps = backend.paths(data, data.uavs[0])
     assert ps.enumerated == len(ps) == 1022
 
 
