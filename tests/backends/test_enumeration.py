@@ -216,3 +216,88 @@ def test_random_against_brute_force(backend, formulation):
         assert res.termination is TerminationCondition.OPTIMAL, res.message
         assert verify_plan(inst, form, res.plan, res.objective).ok
         assert res.objective == pytest.approx(expected, abs=1e-9)
+
+
+# -- top-dp, composed declarations, refusals -------------------------------------------------------
+def test_top_dp_hand_optimum(backend):
+    """square, c = 20 s, one UAV, budget 14: 1-2-3-4-1 arrives at 2, 3, 4 at 3, 7, 10 s:
+    1 (depot) + (4 - 0.2*3) + (7 - 0.35*7) + (5 - 0.25*10) = 11.45; the reverse tour arrives at
+    2 at 11 s (1 + 4 + 4.55 + 1.8 = 11.35). Two UAVs, budget 10: 1-3-1 + 1-4-1 =
+    1 + (7 - 0.35*5) + (5 - 0.25*4) = 10.25."""
+    from dataclasses import replace
+
+    form = get_formulation("top-dp")
+    for m, budget, optimum, route in ((1, 14.0, 11.45, (1, 2, 3, 4, 1)), (2, 10.0, 10.25, None)):
+        inst = replace(square(m, budget), decay=20.0)
+        res = backend.solve(inst, form)
+        assert res.termination is TerminationCondition.OPTIMAL, res.message
+        assert verify_plan(inst, form, res.plan, res.objective).ok
+        assert res.objective == pytest.approx(optimum, abs=1e-9)
+        assert res.bound == pytest.approx(optimum, abs=1e-9)
+        assert res.solver_objective == pytest.approx(optimum, abs=1e-9)
+        if route:
+            assert res.plan.route("u0").vertices == route
+
+
+#: term combinations the enumeration compiles, checked against brute force over every plan
+COMPOSED = {
+    "dp+prize/pair-once": (PAIR_ONCE, (PairProfit(decay=True), VertexPrize())),
+    "taop+prize/repeatable": (REPEATABLE, (PairProfit(decay=False), VertexPrize())),
+    "dp+dp-prize/both": (Sharing(pair_once=True, vertex_once=True), (PairProfit(decay=True), VertexPrize(decay=True))),
+    "rv+dp-prize/vertex-once": (VERTEX_ONCE, (RepeatedPairProfit(0.6), VertexPrize(decay=True))),
+    "rv+dp/repeatable": (REPEATABLE, (RepeatedPairProfit(0.8), PairProfit(decay=True))),
+    "rv+prize/repeatable": (REPEATABLE, (RepeatedPairProfit(0.8), VertexPrize())),
+    "rv/pair-once": (PAIR_ONCE, (RepeatedPairProfit(0.8),)),
+}
+
+
+@pytest.mark.parametrize("key", list(COMPOSED))
+def test_composed_against_brute_force(backend, key):
+    from dataclasses import replace
+
+    from brute_force import brute_force_optimum
+
+    sharing, terms = COMPOSED[key]
+    form = compose(key, *terms, sharing=sharing)
+    rng = random.Random(f"enum-composed-{key}")
+    for _ in range(16):
+        inst = random_instance(rng, n=rng.randint(4, 6), m=rng.randint(2, 3))
+        inst = replace(inst, prizes={v: float(rng.randint(0, 5)) for v in inst.network.node_ids})
+        expected = brute_force_optimum(inst, form)
+        res = backend.solve(inst, form)
+        if expected is None:
+            assert res.termination is TerminationCondition.INFEASIBLE and res.plan is None
+            continue
+        assert res.termination is TerminationCondition.OPTIMAL, res.message
+        assert verify_plan(inst, form, res.plan, res.objective).ok
+        assert res.objective == pytest.approx(expected, abs=1e-9)
+        assert res.solver_objective == pytest.approx(expected, abs=1e-9)
+        assert res.bound >= expected - 1e-9
+
+
+def test_refuses_decayed_prizes_on_shared_vertices(backend):
+    for sharing in (REPEATABLE, PAIR_ONCE):
+        form = compose("x", PairProfit(), VertexPrize(decay=True), sharing=sharing)
+        assert "VertexPrize(decay=True)" in backend.unsupported(form.declare())
+        with pytest.raises(UnsupportedError, match="earliest arrival"):
+            backend.solve(kite([u("a", 1, 4, 60)]), form)
+
+
+def test_size_estimate_keeps_what_it_can_solve():
+    """Sioux Falls through the estimate (1022 paths per UAV, estimated ~1000): solved as before."""
+    class Early(EnumBackend):
+        PROBE_AFTER = 1
+
+    res = Early().solve(load_instance(SIOUX), get_formulation("taop-dp"))
+    assert res.termination is TerminationCondition.OPTIMAL
+    assert res.objective == pytest.approx(19.822474456, abs=1e-8)
+
+
+def test_refuses_a_city_network_at_once(backend):
+    """Anaheim has millions of paths per UAV: refused from the estimate, without enumerating
+    (the full count took over a minute)."""
+    res = backend.solve(load_instance(INSTANCES / "anaheim.json"), get_formulation("taop-dp"))
+    assert res.termination is TerminationCondition.ERROR
+    assert res.plan is None and "MAX_PATHS" in res.message and "estimated" in res.message
+    assert "cpsat" in res.message
+    assert res.wall_time < 5          # ~0.7 s on an idle machine
