@@ -92,6 +92,8 @@ def solve(
     check_file(export_model, "--export-model")
     machine = as_json or str(output) == STDOUT
     show = Console(stderr=True, soft_wrap=True) if machine else console
+    _note_ignored(show, backend, time_limit=time_limit, gap=gap, threads=threads, seed=seed,
+                  model_variant=model_variant, verbose=verbose)
     result, verdict = solve_instance(resolve(instance), formulation=formulation, backend=backend,
                                      time_limit=time_limit, gap=gap, threads=threads, seed=seed,
                                      beta=beta, decay=decay, model_variant=model_variant,
@@ -108,6 +110,20 @@ def solve(
         raise typer.Exit(EXIT_NO_PLAN)
     if not verdict.ok:
         raise typer.Exit(EXIT_VIOLATION)
+
+
+def _note_ignored(show: Console, backend: str, **options) -> None:
+    """Say which of the given options the backend does not act on (instead of ignoring them)."""
+    from taopdp.backends import get_backend
+    from taopdp.backends.base import ignored_options
+    from taopdp.plan import SolveOptions
+
+    try:
+        ignored = ignored_options(get_backend(backend), SolveOptions(**options))
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    if ignored:
+        show.print(f"note: backend {backend!r} does not use {', '.join(ignored)}")
 
 
 def _print_result(result, verdict, console: Console) -> None:

@@ -121,8 +121,7 @@ def test_missing_edge(make_instance, name):
     one_way = make_instance([(1, 2, 100.0), (2, 4, 100.0)], [(4, 1, 1e6)], both_ways=False)
     v = verify_plan(one_way, get_formulation(name), Plan((Route("u1", (4, 2, 1)),)))
     _one(v, "no edge 4->2 in the network")
-    if get_formulation(name).arc_based:          # arc profits need the edges; TOP's prizes do not
-        _one(v, "objective cannot be computed")
+    _one(v, "objective cannot be computed")      # every term's times come from walking the edges
 
 
 @pytest.mark.parametrize("name", ALL)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING
 
 from taopdp.backends.problem import ProblemData
@@ -48,6 +48,8 @@ class Backend(ABC):
     #: objective term types this backend compiles (see :mod:`taopdp.formulations.terms`)
     terms: frozenset[type[Term]] = frozenset()
     exact: bool = True
+    #: the :class:`SolveOptions` fields this backend acts on; others are ignored (and the CLI says so)
+    honours: frozenset[str] = frozenset(f.name for f in fields(SolveOptions))
 
     def available(self) -> bool:
         """Whether the underlying solver is installed (cheap; may be cached)."""
@@ -88,6 +90,9 @@ class Backend(ABC):
     def solve(self, instance: Instance, formulation: Formulation, options: SolveOptions | None = None) -> Result:
         options = options or SolveOptions()
         declaration = formulation.declare()
+        if options.export_model is not None and "export_model" not in self.honours:
+            raise UnsupportedError(f"backend {self.name!r} builds no MILP model, so --export-model has nothing "
+                                   f"to write; use highs or pyomo:NAME")
         reason = self.unsupported(declaration)
         if reason is not None:
             raise UnsupportedError(
@@ -141,6 +146,13 @@ class Backend(ABC):
     def settings(self) -> dict:
         """Backend-specific settings that change results (e.g. a heuristic's iteration counts)."""
         return {}
+
+
+def ignored_options(backend: Backend, options: SolveOptions) -> list[str]:
+    """The options set away from their defaults that ``backend`` does not act on, as CLI flags."""
+    default = SolveOptions()
+    return [f"--{f.name.replace('_', '-')}" for f in fields(SolveOptions)
+            if f.name not in backend.honours and getattr(options, f.name) != getattr(default, f.name)]
 
 
 def _backends_for(declaration: Declaration) -> list[str]:

@@ -316,6 +316,7 @@ class CpSatBackend(Backend):
     summary = "OR-Tools CP-SAT: AddCircuit per UAV, integer-scaled times and objective (exact within 2E)"
     terms = frozenset(COMPILERS)
     exact = True
+    honours = frozenset({"time_limit", "gap", "threads", "seed", "verbose"})
 
     #: seconds per time unit of the arrival-time variables (decaying terms)
     TIME_RESOLUTION = 0.001

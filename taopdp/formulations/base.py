@@ -19,8 +19,6 @@ from taopdp.formulations.walks import Walk, walk, walk_plan
 from taopdp.plan import Plan, RouteReport
 
 if TYPE_CHECKING:
-    import pyomo.environ as pyo
-
     from taopdp.instance import Instance
 
 #: Relative tolerance on the flight budget (eq. 8) when a plan is checked.
@@ -146,15 +144,6 @@ class Formulation:
                 if len(who) > 1:
                     out.append(f"vertex {v} visited by {len(who)} UAVs {who} (each vertex at most once)")
         return out
-
-    # -- reference MILP ----------------------------------------------------------------------
-    def build_pyomo(self, instance: Instance, variant: str = "as-written") -> pyo.ConcreteModel:
-        """The reference MILP in Pyomo, one named constraint block per paper equation."""
-        raise NotImplementedError(f"formulation {self.name!r} has no Pyomo model")
-
-    def plan_from_pyomo(self, instance: Instance, model: pyo.ConcreteModel) -> Plan:
-        """Read the routes out of a solved reference model."""
-        raise NotImplementedError(f"formulation {self.name!r} has no Pyomo model")
 
 
 class _Composed(Formulation):

@@ -116,13 +116,22 @@ def backend_params(cases):
             for name in BACKENDS for case in cases if case[1] in get_backend(name).formulations]
 
 
+#: the backends that predate the declared seam solve every shipped formulation
+ALL_FORMULATIONS = ("enum", "cpsat", "highs", "greedy")
+
+
 def test_every_backend_and_formulation_is_covered():
     """No registered backend or formulation escapes this suite."""
+    for name in ALL_FORMULATIONS:
+        assert get_backend(name).formulations == set(FORMULATIONS), name
     covered = {(p.values[0], p.values[1]) for p in backend_params(CASES)}
     for name in BACKENDS:
         backend = get_backend(name)
         assert backend.available(), f"backend {name} is not available in the test environment"
-        assert set(backend.formulations) == set(FORMULATIONS), f"{name} does not solve every formulation"
+        assert "top-dp" in backend.formulations, f"{name} does not solve top-dp (a declaration only)"
+        for f in set(FORMULATIONS) - set(backend.formulations):      # refused with a reason, by term
+            reason = backend.unsupported(get_formulation(f).declare())
+            assert reason and ("term" in reason or "sharing" in reason), (name, f, reason)
         for f in backend.formulations:
             assert (name, f) in covered, f"no test case for {name} × {f}"
 

@@ -34,6 +34,7 @@ class EnumBackend(Backend):
     summary = "exact path enumeration (DFS with shortest-path pruning) + branch-and-bound set packing"
     terms = TERMS
     exact = True
+    honours = frozenset({"time_limit", "gap"})      # deterministic, one thread
 
     #: Refuse (``ERROR``) when one UAV has more budget-feasible paths than this.
     MAX_PATHS = 2_000_000

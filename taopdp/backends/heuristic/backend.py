@@ -59,6 +59,7 @@ class GreedyBackend(Backend):
     summary = "best-ratio construction + iterated local search (segment replacement); no bound"
     terms = frozenset({PairProfit, RepeatedPairProfit, VertexPrize})
     exact = False
+    honours = frozenset({"time_limit", "seed"})
 
     def __init__(self, iterations: int = 200, patience: int = 60, max_interior: int | None = None,
                  max_span: int | None = None, dfs_cap: int = 4000,
