@@ -15,7 +15,6 @@ import json
 import math
 import os
 import tempfile
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -79,18 +78,7 @@ class GroundTruth:
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        shape = (len(self.edge_ids), self.flow.shape[1] if self.flow.ndim == 2 else -1)
-        for name in ("flow", "density", "speed"):
-            arr = getattr(self, name)
-            if arr.ndim != 2 or arr.shape != shape:
-                raise DatasetError(f"{name} has shape {arr.shape}, expected {shape} (edges x intervals)")
-        for name, arr in self.extra.items():
-            if arr.shape != shape:
-                raise DatasetError(f"extra array {name!r} has shape {arr.shape}, expected {shape}")
-        if not (self.interval > 0 and math.isfinite(self.interval)):
-            raise DatasetError(f"interval must be > 0, got {self.interval!r}")
-        if len(set(self.edge_ids)) != len(self.edge_ids):
-            raise DatasetError("duplicate edge ids")
+        _validate(self)
 
     @property
     def n_intervals(self) -> int:
@@ -141,6 +129,71 @@ class GroundTruth:
         idx = [self._rows[i] for i in ids]
         return GroundTruth(ids, self.interval, self.start, self.flow[idx], self.density[idx],
                            self.speed[idx], self.metadata, {k: v[idx] for k, v in self.extra.items()})
+
+
+#: Unit of each array, for messages.
+UNITS = {"flow": "vehicles per interval", "density": "vehicles/km", "speed": "m/s",
+         "entered": "vehicles per interval", "departed": "vehicles per interval",
+         "arrived": "vehicles per interval", "sampled_seconds": "vehicle-seconds"}
+
+
+def _validate(gt: GroundTruth) -> None:
+    """Refuse a dataset whose arrays cannot be traffic states (issue 9: bad data is refused).
+
+    Every array must be a 2-D numeric (integer or floating, not boolean) NumPy array of shape
+    ``(edges, intervals)``; flow, density and the extra counts finite and >= 0; speed >= 0 and
+    finite, or NaN (no vehicle on the edge in that interval). ``interval`` finite and > 0,
+    ``start`` finite and >= 0, edge ids distinct non-empty strings. The message names the array,
+    the first offending edge (id) and interval, the value and how many values are bad.
+    """
+    if not isinstance(gt.edge_ids, tuple) or not all(isinstance(e, str) and e for e in gt.edge_ids):
+        raise DatasetError("edge_ids: expected non-empty strings (the instance's edge ids)")
+    if len(set(gt.edge_ids)) != len(gt.edge_ids):
+        seen: set[str] = set()
+        dup = next(e for e in gt.edge_ids if e in seen or seen.add(e))  # type: ignore[func-returns-value]
+        raise DatasetError(f"edge_ids: duplicate edge id {dup!r}")
+    arrays = [("flow", gt.flow), ("density", gt.density), ("speed", gt.speed)]
+    if not isinstance(gt.extra, dict):
+        raise DatasetError("extra: expected a dict of arrays")
+    arrays += [(str(k), v) for k, v in gt.extra.items()]
+    n_t = None
+    for name, arr in arrays:
+        label = name if name in ("flow", "density", "speed") else f"extra array {name!r}"
+        if not isinstance(arr, np.ndarray):
+            raise DatasetError(f"{label}: expected a NumPy array, got {type(arr).__name__}")
+        if arr.dtype.kind not in "iuf":
+            raise DatasetError(f"{label}: dtype {arr.dtype} is not numeric (expected float64)")
+        if arr.ndim != 2:
+            raise DatasetError(f"{label} has shape {arr.shape}, expected (edges, intervals) = "
+                               f"({len(gt.edge_ids)}, T)")
+        if n_t is None:
+            n_t = arr.shape[1]
+            if n_t == 0 or not gt.edge_ids:
+                raise DatasetError(f"flow has shape {arr.shape}: a dataset needs at least one edge and one "
+                                   "interval")
+        if arr.shape != (len(gt.edge_ids), n_t):
+            raise DatasetError(f"{label} has shape {arr.shape}, expected {(len(gt.edge_ids), n_t)} "
+                               f"(edges x intervals: {len(gt.edge_ids)} edge ids, {n_t} intervals in flow)")
+        if arr.dtype.kind == "f":
+            nan_ok = name == "speed"
+            with np.errstate(invalid="ignore"):
+                bad = ~(np.isfinite(arr) & (arr >= 0))
+            if nan_ok:
+                bad &= ~np.isnan(arr)
+        else:
+            bad = arr < 0
+        if bad.any():
+            i, k = (int(x) for x in np.argwhere(bad)[0])
+            rule = "finite and >= 0, or NaN (no vehicle)" if name == "speed" else "finite and >= 0"
+            raise DatasetError(f"{label}[edge {gt.edge_ids[i]!r}, interval {k}] = {arr[i, k]!r}: must be "
+                               f"{rule} ({UNITS.get(name, 'count')}); {int(bad.sum())} bad value(s) "
+                               f"in {name}")
+    for name, v, lo in (("interval", gt.interval, "> 0"), ("start", gt.start, ">= 0")):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+                or not math.isfinite(v) or not (v > 0 if lo == "> 0" else v >= 0):
+            raise DatasetError(f"{name} = {v!r}: must be a finite number {lo} (s)")
+    if not isinstance(gt.metadata, dict):
+        raise DatasetError(f"metadata: expected a JSON object, got {type(gt.metadata).__name__}")
 
 
 def _check_edges(have: tuple[str, ...], want: tuple[str, ...], src: str) -> None:
@@ -212,25 +265,43 @@ def load_ground_truth(path: str | os.PathLike, instance=None) -> GroundTruth:
         raise DatasetError(f"{src}: ground-truth file not found"
                            + (" (it is a directory)" if p.is_dir() else ""))
     try:
-        with np.load(p, allow_pickle=False) as z:
+        loaded = np.load(p, allow_pickle=False)
+    except Exception as exc:  # noqa: BLE001 - any unreadable content is a user error here
+        raise DatasetError(f"{src}: not a NumPy .npz ground-truth file ({_why(exc)})") from None
+    if not isinstance(loaded, np.lib.npyio.NpzFile):
+        kind = f"a single .npy array of shape {loaded.shape}" if isinstance(loaded, np.ndarray) else "not .npz"
+        raise DatasetError(f"{src}: not a .npz ground-truth file ({kind}); write datasets with "
+                           "`taopdp simulate run` or taopdp.simulation.save_ground_truth")
+    try:
+        with loaded as z:
             files = set(z.files)
             need = {"edge_ids", "flow", "density", "speed", "interval", "start", "metadata"}
             if not need <= files:
-                raise DatasetError(f"{src}: not a taopdp ground-truth file (missing {sorted(need - files)})")
-            edge_ids = tuple(str(s) for s in z["edge_ids"])
+                raise DatasetError(f"{src}: not a taopdp ground-truth file (missing arrays "
+                                   f"{', '.join(sorted(need - files))})")
+            ids = z["edge_ids"]
+            if ids.ndim != 1 or ids.dtype.kind not in "US":
+                raise DatasetError(f"{src}: edge_ids: expected a 1-D array of strings, got dtype {ids.dtype} "
+                                   f"shape {ids.shape}")
+            edge_ids = tuple(str(s) for s in ids)
             flow, density, speed = z["flow"], z["density"], z["speed"]
-            interval, start = float(z["interval"]), float(z["start"])
-            meta_text = str(z["metadata"])
+            interval, start = _scalar(z["interval"], "interval", src), _scalar(z["start"], "start", src)
+            meta_arr = z["metadata"]
+            if meta_arr.shape != () or meta_arr.dtype.kind not in "US":
+                raise DatasetError(f"{src}: metadata: expected one JSON string, got dtype {meta_arr.dtype} "
+                                   f"shape {meta_arr.shape}")
+            meta_text = str(meta_arr)
             extra = {k[len("extra_"):]: z[k] for k in sorted(files) if k.startswith("extra_")}
     except DatasetError:
         raise
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
-        raise DatasetError(f"{src}: corrupt or unreadable ground-truth file "
-                           f"({exc.__class__.__name__}: {exc})") from None
+    except Exception as exc:  # noqa: BLE001 - truncated members raise zlib.error, BadZipFile, EOFError...
+        raise DatasetError(f"{src}: corrupt or unreadable ground-truth file ({_why(exc)})") from None
     try:
         metadata = json.loads(meta_text)
     except json.JSONDecodeError:
         raise DatasetError(f"{src}: metadata is not valid JSON") from None
+    if not isinstance(metadata, dict):
+        raise DatasetError(f"{src}: metadata: expected a JSON object, got {type(metadata).__name__}")
     if metadata.get("format") != FORMAT:
         raise DatasetError(f"{src}: metadata format is {metadata.get('format')!r}, expected {FORMAT!r}")
     if metadata.get("version") != VERSION:
@@ -250,6 +321,19 @@ def load_ground_truth(path: str | os.PathLike, instance=None) -> GroundTruth:
                                "with `taopdp simulate run`")
         gt = gt.aligned_to(network)
     return gt
+
+
+def _why(exc: BaseException) -> str:
+    """``"Kind: message"`` of an exception, on one line and short."""
+    text = " ".join(str(exc).split())
+    return f"{exc.__class__.__name__}: {text[:160]}" if text else exc.__class__.__name__
+
+
+def _scalar(arr: np.ndarray, name: str, src: str) -> float:
+    """The one number stored as array ``name`` (``interval``, ``start``)."""
+    if arr.size != 1 or arr.dtype.kind not in "iuf":
+        raise DatasetError(f"{src}: {name}: expected one number (s), got dtype {arr.dtype} shape {arr.shape}")
+    return float(arr.reshape(()))
 
 
 def summary(gt: GroundTruth) -> dict:

@@ -37,7 +37,7 @@ def _gt(inst, T=4, seed=0):
     return GroundTruth(tuple(e.id for e in inst.network.edges), 600.0, 7200.0, flow,
                        rng.uniform(0, 30, size=(E, T)), speed,
                        {"network_hash": network_hash(inst.network), "seed": seed},
-                       {"entered": flow - 1})
+                       {"entered": np.maximum(flow - 1, 0)})
 
 
 def test_round_trip(tmp_path, inst):
