@@ -88,14 +88,16 @@ import signal
 import threading
 import time
 from functools import cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from taopdp.backends.base import Backend, RawSolution
 from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, VertexPrize
 from taopdp.plan import Plan, Route, TerminationCondition
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
+    from collections.abc import Callable, Iterable
+
+    from ortools.sat.python.cp_model import CpModel, CpSolver, CpSolverStatus, IntVar, LiteralT
 
     from taopdp.backends.problem import ProblemData, UavBounds
     from taopdp.formulations.model import Declaration
@@ -110,12 +112,14 @@ _OTHER_STOPS = frozenset({"max_deterministic_time", "max_number_of_conflicts", "
 
 @cache
 def _ortools_version() -> str | None:
+    from importlib.metadata import version
+
     try:
-        import ortools
         from ortools.sat.python import cp_model  # noqa: F401
-    except ImportError:
+        # the distribution's version is ortools.__version__ (ortools/__init__.py has no type information)
+        return version("ortools")
+    except ImportError:                                 # also PackageNotFoundError
         return None
-    return ortools.__version__
 
 
 class _UavModel:
@@ -124,25 +128,25 @@ class _UavModel:
     def __init__(self, bounds: UavBounds) -> None:
         self.bounds = bounds
         self.uav = bounds.uav
-        self.arc: dict[int, object] = {}          # edge position -> literal
-        self.visit: dict[int, object] = {}        # vertex -> literal (or True for start/end)
-        self.stay = None                          # literal of the stay route (start == end)
+        self.arc: dict[int, IntVar] = {}          # edge position -> literal
+        self.visit: dict[int, IntVar] = {}        # live vertex other than start/end -> visit literal
+        self.stay: IntVar | None = None           # literal of the stay route (start == end)
         self.n_nodes = 0
         self.max_arcs = 0                         # longest route in arcs (L)
-        self.arrival: dict[int, object] = {}      # vertex -> a_ik (model time units), if timed
+        self.arrival: dict[int, IntVar] = {}      # vertex -> a_ik (model time units), if timed
         self.early: dict[int, int] = {}           # vertex -> lower bound on a_ik (model units)
         self.horizon = 0                          # upper bound of every a_ik
-        self.finish: dict[int, object] = {}       # edge position -> z_ijk, if edge finish times
+        self.finish: dict[int, IntVar] = {}       # edge position -> z_ijk, if edge finish times
 
 
 class _Objective:
     """The integer objective under construction: coefficients, common scale S and error bound E."""
 
-    def __init__(self, backend: CpSatBackend, model, data: ProblemData, uavs: list[_UavModel]) -> None:
+    def __init__(self, backend: CpSatBackend, model: CpModel, data: ProblemData, uavs: list[_UavModel]) -> None:
         self.model = model
         self.data = data
         self.uavs = uavs
-        self.coeffs: list[tuple[int, object]] = []
+        self.coeffs: list[tuple[int, IntVar]] = []
         self.error = 0.0
         self.wr, self.tr = backend.WEIGHT_RESOLUTION, backend.TIME_RESOLUTION
         decay = data.instance.decay
@@ -151,9 +155,9 @@ class _Objective:
         self.scale = self.wr / self.big_c if _decays(data.declaration) else backend.OBJECTIVE_RESOLUTION
         self.limit = max((b.limit for b in data.uavs), default=0.0)
         self.max_arcs = max((um.max_arcs for um in uavs), default=0)
-        self._one = None
+        self._one: IntVar | None = None
 
-    def constant(self, value: float, var) -> None:
+    def constant(self, value: float, var: IntVar) -> None:
         """Add ``value · var`` rounded to the scale; E grows by the rounding error."""
         n = self.rounded(value)
         if n:
@@ -165,7 +169,7 @@ class _Objective:
         self.error += abs(n * self.scale - value)
         return n
 
-    def one(self):
+    def one(self) -> IntVar:
         """The constant 1 of the model (for constant objective parts)."""
         if self._one is None:
             self._one = self.model.new_constant(1)
@@ -229,7 +233,7 @@ def _repeated_pair_profit(obj: _Objective, term: RepeatedPairProfit) -> None:
     """RepeatedPairProfit (eq. 16): unary y_p1 ≥ y_p2 ≥ … with Σ_m y_pm = q_p."""
     w, pair = obj.data.pair_weights, obj.data.pair_index
     model = obj.model
-    by_pair: dict[int, list] = {}
+    by_pair: dict[int, list[IntVar]] = {}
     wpair: dict[int, float] = {}
     for um in obj.uavs:
         for k, lit in um.arc.items():
@@ -301,8 +305,9 @@ def _vertex_prize(obj: _Objective, term: VertexPrize) -> None:
         obj.coeffs.append((depot_n, obj.one()))
 
 
-#: objective term type -> compiler adding its integer coefficients and its share of E
-COMPILERS: dict[type[Term], Callable[[_Objective, Term], None]] = {
+#: objective term type -> compiler adding its integer coefficients and its share of E (each compiler
+#: takes its own term type, which a dict's value type cannot express: the term is typed Any)
+COMPILERS: dict[type[Term], Callable[[_Objective, Any], None]] = {
     PairProfit: _pair_profit,
     RepeatedPairProfit: _repeated_pair_profit,
     VertexPrize: _vertex_prize,
@@ -370,7 +375,7 @@ class CpSatBackend(Backend):
 
         # sharing ---------------------------------------------------------------------------
         if sharing.pair_once:
-            by_pair: dict[int, list] = {}
+            by_pair: dict[int, list[IntVar]] = {}
             for um in uav_models:
                 for k, lit in um.arc.items():
                     by_pair.setdefault(net.pair_id[k], []).append(lit)
@@ -420,25 +425,25 @@ class CpSatBackend(Backend):
             return RawSolution(TerminationCondition.ERROR, log=log,
                                message=f"cpsat: model invalid: {model.validate()}")
         if status == cp_model.OPTIMAL:
-            term = TerminationCondition.OPTIMAL
+            cond = TerminationCondition.OPTIMAL
         elif options.time_limit is not None and (elapsed >= options.time_limit
                                                  or not _OTHER_STOPS.intersection(self.PARAMETERS)):
-            term = TerminationCondition.TIME_LIMIT
+            cond = TerminationCondition.TIME_LIMIT
         else:
-            term = TerminationCondition.COMPLETED
+            cond = TerminationCondition.COMPLETED
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             # UNKNOWN: CP-SAT's bound is not meaningful before it finds a plan (it reports 0)
-            return RawSolution(term, log=log,
+            return RawSolution(cond, log=log,
                                message=f"cpsat: stopped ({solver.status_name(status)}) without a plan")
         scale, err = obj.scale, obj.error
         bound = solver.best_objective_bound * scale + err
         plan = Plan(tuple(self._route(solver, data, um) for um in uav_models))
-        return RawSolution(term, plan, bound=bound, solver_objective=solver.objective_value * scale, log=log,
+        return RawSolution(cond, plan, bound=bound, solver_objective=solver.objective_value * scale, log=log,
                            message=f"cpsat: model error bound E = {err:.3g} (see taopdp.backends.cpsat)",
                            info={"error_bound": err})
 
     # ------------------------------------------------------------------------------------------
-    def _circuit(self, model, data: ProblemData, bounds: UavBounds, timed: bool, finish: bool) -> _UavModel:
+    def _circuit(self, model: CpModel, data: ProblemData, bounds: UavBounds, timed: bool, finish: bool) -> _UavModel:
         """Add the circuit, the budget row and (``timed``) the arrival times of one UAV.
 
         ``finish`` adds the edge finish times z_ijk (eq. 11) for a decaying PairProfit.
@@ -455,7 +460,7 @@ class CpSatBackend(Backend):
         n_nodes = len(alive) + (1 if closed else 0)
         um = _UavModel(bounds)
         um.n_nodes = n_nodes
-        circuit: list[tuple[int, int, object]] = []
+        circuit: list[tuple[int, int, LiteralT]] = []
         tmin = math.inf
         for k in bounds.usable:
             ed = net.edges[k]
@@ -472,8 +477,7 @@ class CpSatBackend(Backend):
             um.stay = model.new_bool_var(f"stay[{u.id}]")
             circuit.append((idx[s], end_node, um.stay))
         for v in alive:
-            if v in (s, e):
-                um.visit[v] = True
+            if v in (s, e):                     # always visited (depots: no prize literal is read)
                 continue
             lit = model.new_bool_var(f"visit[{u.id},{v}]")
             circuit.append((idx[v], idx[v], ~lit))
@@ -495,18 +499,18 @@ class CpSatBackend(Backend):
             tau = {k: round(net.edges[k].length / u.speed / tr) for k in um.arc}
             um.early = _dijkstra_int(alive, s, [(net.edges[k].tail, net.edges[k].head, tau[k]) for k in um.arc],
                                      exclude_into=s)
-            a = {v: model.new_int_var(0, horizon, f"a[{u.id},{v}]") for v in alive}
-            a_end = model.new_int_var(0, horizon, f"a[{u.id},end]") if closed else a[e]
-            um.arrival = a
-            model.add(a[s] == 0)
+            arr = {v: model.new_int_var(0, horizon, f"a[{u.id},{v}]") for v in alive}
+            a_end = model.new_int_var(0, horizon, f"a[{u.id},end]") if closed else arr[e]
+            um.arrival = arr
+            model.add(arr[s] == 0)
             for k, lit in um.arc.items():
                 ed = net.edges[k]
-                head = a_end if ed.head == e else a[ed.head]
-                model.add(head == a[ed.tail] + tau[k]).only_enforce_if(lit)
+                a_head = a_end if ed.head == e else arr[ed.head]
+                model.add(a_head == arr[ed.tail] + tau[k]).only_enforce_if(lit)
                 if not finish:
                     continue
                 z = model.new_int_var(0, horizon, f"z[{u.id},{ed.tail},{ed.head}]")
-                model.add(z == head).only_enforce_if(lit)
+                model.add(z == a_head).only_enforce_if(lit)
                 model.add(z == 0).only_enforce_if(~lit)
                 lb = um.early.get(ed.tail, 0) + tau[k]
                 model.add(z >= lb * lit)
@@ -515,7 +519,7 @@ class CpSatBackend(Backend):
         return um
 
     @staticmethod
-    def _route(solver, data: ProblemData, um: _UavModel) -> Route:
+    def _route(solver: CpSolver, data: ProblemData, um: _UavModel) -> Route:
         u = um.uav
         if um.stay is not None and solver.boolean_value(um.stay):
             return Route(u.id, (u.start,))
@@ -533,7 +537,7 @@ class CpSatBackend(Backend):
         return Route(u.id, tuple(vs))
 
 
-def _interruptible_solve(solver, model):
+def _interruptible_solve(solver: CpSolver, model: CpModel) -> CpSolverStatus:
     """``solver.solve(model)`` in a worker thread, so that Ctrl-C reaches Python at once.
 
     CP-SAT's own SIGINT handler is off (``catch_sigint_signal``), and a solve in the calling
@@ -543,16 +547,17 @@ def _interruptible_solve(solver, model):
     (``stop_search``), waits for the worker and is raised again. An exception of the solve is
     raised in the caller.
     """
-    box: dict[str, object] = {}
+    status: list[CpSolverStatus] = []
+    error: list[BaseException] = []
     done = threading.Event()
 
     def run() -> None:
         if hasattr(signal, "pthread_sigmask"):                      # POSIX: Ctrl-C goes to the caller
             signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
-            box["status"] = solver.solve(model)
+            status.append(solver.solve(model))
         except BaseException as exc:  # noqa: BLE001 - handed to the calling thread
-            box["error"] = exc
+            error.append(exc)
         finally:
             done.set()
 
@@ -566,12 +571,13 @@ def _interruptible_solve(solver, model):
         raise
     finally:
         worker.join()
-    if "error" in box:
-        raise box["error"]
-    return box["status"]
+    if error:
+        raise error[0]
+    return status[0]
 
 
-def _dijkstra_int(nodes, source: int, arcs: list[tuple[int, int, int]], exclude_into: int) -> dict[int, int]:
+def _dijkstra_int(nodes: Iterable[int], source: int, arcs: list[tuple[int, int, int]],
+                  exclude_into: int) -> dict[int, int]:
     """Shortest distances in *model time units* from ``source`` (no arc back into the source).
 
     Not :func:`taopdp.backends.problem.shortest_times`: the arcs carry the rounded integer travel

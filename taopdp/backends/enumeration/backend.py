@@ -22,6 +22,7 @@ from taopdp.backends.enumeration.values import TERMS, PathValues, unsupported_co
 from taopdp.plan import Plan, Route, TerminationCondition
 
 if TYPE_CHECKING:
+    from taopdp.backends.enumeration.search import Search
     from taopdp.backends.problem import ProblemData, UavBounds
     from taopdp.formulations.model import Declaration
     from taopdp.plan import SolveOptions
@@ -123,6 +124,7 @@ class EnumBackend(Backend):
         # identical UAVs (same path set object) take paths in non-decreasing index order
         same_as_prev = [k > 0 and sets[k] is sets[k - 1] for k in range(len(sets))]
         constant = values.constant
+        search: Search
         if values.counts:
             cover = None
             if values.cover is not None:

@@ -106,6 +106,7 @@ class PackingSearch(Search):
 
     def conflict(self, level: int, r: int, i: int) -> int:
         cache = self.cache
+        row: list[int | None] | None = None                 # set iff the cache is on
         if cache is not None:
             row = cache.get((level, r))
             if row is None:
@@ -120,7 +121,7 @@ class PackingSearch(Search):
             low = m & -m
             c |= by_bit.get(low, 0)
             m ^= low
-        if cache is not None:
+        if row is not None:
             row[i] = c
         return c
 

@@ -72,8 +72,8 @@ def unsupported_combination(declaration: Declaration) -> str | None:
     """
     if declaration.sharing.vertex_once:
         return None
-    for term in declaration.terms_of(VertexPrize):
-        if term.decay:
+    for term in declaration.objective:
+        if isinstance(term, VertexPrize) and term.decay:
             return (f"objective term {term!r} without vertex-once sharing (a vertex visited by several "
                     f"UAVs is worth its prize at the earliest arrival over the routes: no path value)")
     return None

@@ -136,7 +136,8 @@ class RepeatedPairProfitEval:
         return inner, last
 
     def rewire(self, state: RouteState, changes: dict[int, list[int]]) -> float:
-        arc, delta = self.pb.arc, {}
+        arc = self.pb.arc
+        delta: dict[int, int] = {}                  # pair -> change in its count
         for k, r in changes.items():
             for pr in state.rp[k]:
                 delta[pr] = delta.get(pr, 0) - 1

@@ -129,11 +129,13 @@ class SegmentReplacement:
         dv = pb.dist_to[sv]
         arc_x, succ = pb.arc, pb.succ
         tie, eps, M = pb.tie, pb.eps, self.M
-        best = [bar, None]
+        best_key = bar                                       # key to beat
+        best_seg: tuple[float, float, float, list[int]] | None = None   # (key, gain, dl, segment)
         path: list[int] = []
         budget = [self.dfs_cap]
 
         def offer(g: float, e: float) -> None:
+            nonlocal best_key, best_seg
             dl = e - lo
             gain = g - loss - dsuf * dl * inv
             if ratio:
@@ -142,9 +144,9 @@ class SegmentReplacement:
                 key = factor * (gain / dl if dl > 1e-9 * uav.length_budget else 1e18 * (1 + gain))
             else:
                 key = gain - tie * dl
-            if key > best[0]:
-                best[0] = key
-                best[1] = (key, gain, dl, [su, *path, sv])
+            if key > best_key:
+                best_key = key
+                best_seg = (key, gain, dl, [su, *path, sv])
 
         def expand(x: int, e: float, m: int, g: float) -> None:
             budget[0] -= 1
@@ -184,17 +186,17 @@ class SegmentReplacement:
         if su == sv and q > p:          # whole closed tour: may collapse to the stay route
             gain = -loss
             key = factor * 1e18 * (1 + gain) if ratio else gain + tie * lo
-            if (not ratio or gain > eps) and key > best[0]:
-                best[0], best[1] = key, (key, gain, -lo, [su])
+            if (not ratio or gain > eps) and key > best_key:
+                best_key, best_seg = key, (key, gain, -lo, [su])
         expand(su, 0.0, 0, 0.0)
         # restore the counters
         for v in interior:
             vc[v] += 1
         for i in range(p, q):
             pc[rp[i]] += 1
-        if best[1] is None:
+        if best_seg is None:
             return None
-        key, gain, dl, seg = best[1]
+        key, gain, dl, seg = best_seg
         return Replace(key, gain, dl, k, p, q, seg)
 
 
@@ -338,7 +340,7 @@ class TwoOpt:
         if self.dense is not None:
             return self.dense.two_opt(state, k, bar)
         pb = state.problem
-        best = (bar, None)
+        best: tuple[float, Replace | None] = (bar, None)
         arc = pb.arc
         L = state.cum[k][-1]
         budget = pb.uavs[k].length_budget

@@ -80,11 +80,7 @@ class Problem:
         self.uavs = [Uav(u.id, idx[u.start], idx[u.end], u.speed, u.budget * u.speed * (1 + BUDGET_EPS))
                      for u in inst.uavs]
         self.depot = [v in inst.depots for v in self.ids]
-        dist = []
-        for v in self.ids:
-            d = shortest_times(net, 1.0, v)
-            dist.append([d.get(y, INF) for y in self.ids])
-        self.dist = dist
+        self.dist = dist = self.all_pairs()
         self.dist_to = [list(col) for col in zip(*dist, strict=True)] if n else []
         self.avg_degree = max(1.5, sum(len(s) for s in self.succ) / max(n, 1))
         self.dense = self.avg_degree > 8
@@ -92,6 +88,15 @@ class Problem:
         lmax = max([u.length_budget for u in self.uavs] + [1e-12])
         self.eps = 1e-9 * vmax
         self.tie = 1e-7 * vmax / lmax
+
+    def all_pairs(self) -> list[list[float]]:
+        """``dist[x][y]``: shortest length from ``x`` to ``y`` (one Dijkstra per vertex)."""
+        net = self.instance.network
+        dist = []
+        for v in self.ids:
+            d = shortest_times(net, 1.0, v)
+            dist.append([d.get(y, INF) for y in self.ids])
+        return dist
 
     def unreachable_uavs(self) -> list[tuple[str, float, float]]:
         """``(uav, shortest length, budget in metres)`` of every UAV that cannot reach its end."""
@@ -104,7 +109,9 @@ class Problem:
     def shortest(self, s: int, e: int, banned_pairs: set[int], banned_vertices: set[int],
                  mult: list[float] | None = None, vmult: list[float] | None = None) -> list[int] | None:
         """Path ``s -> e`` avoiding banned pairs and vertices (Dijkstra; edge cost = length, or
-        length · ``mult[pair]`` · ``vmult[head]`` if given); ``None`` if there is none."""
+        length · ``mult[pair]`` · ``vmult[head]`` if given, both or neither); ``None`` if there is none."""
+        if (mult is None) != (vmult is None):
+            raise ValueError("shortest: give both mult and vmult, or neither")
         d = {s: 0.0}
         prev: dict[int, int] = {}
         heap = [(0.0, s)]
@@ -117,7 +124,7 @@ class Problem:
             for y, ln, pr in self.succ[x]:
                 if pr in banned_pairs or (y in banned_vertices and y != e):
                     continue
-                if mult is not None:
+                if mult is not None and vmult is not None:
                     ln = ln * mult[pr] * vmult[y]
                 if dx + ln < d.get(y, INF):
                     d[y] = dx + ln

@@ -39,13 +39,16 @@ Terms:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from taopdp.backends.pyomo_milp.routing import Model, add_time_flow, pyomo_env
 from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, VertexPrize
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from taopdp.backends.problem import ProblemData
+    from taopdp.formulations.terms import Term
 
 
 # -- shared components ---------------------------------------------------------------------------
@@ -261,5 +264,8 @@ def _credit(mod: Model, y):
     return credit
 
 
-#: term type -> compiler; the backend compiles exactly these types
-COMPILERS = {PairProfit: pair_profit, RepeatedPairProfit: repeated_pair_profit, VertexPrize: vertex_prize}
+#: term type -> compiler returning the term's (Pyomo, untyped) objective expression; the backend
+#: compiles exactly these types. Each compiler takes its own term type, which a dict's value type
+#: cannot express: the term is typed Any.
+COMPILERS: dict[type[Term], Callable[[Model, Any], Any]] = {
+    PairProfit: pair_profit, RepeatedPairProfit: repeated_pair_profit, VertexPrize: vertex_prize}
