@@ -61,7 +61,8 @@ class RoadNetwork:
     nodes: tuple[Node, ...]
     edges: tuple[Edge, ...]
     crs: str = "lonlat"
-    _index: dict = field(default=None, init=False, repr=False, compare=False)
+    #: (tail, head) -> edge position, set by __post_init__
+    _index: dict[tuple[int, int], int] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.crs not in ("lonlat", "xy"):

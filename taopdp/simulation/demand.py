@@ -186,8 +186,10 @@ def trips_for_hour(od: Mapping[tuple[int, int], float], spec: DemandSpec, hour: 
 # ---------------------------------------------------------------------------------------------
 
 
-def _shortest_tree(network: RoadNetwork, cost: Sequence[float], origin: int) -> dict[int, list[int]]:
-    """Edge positions of a shortest path from ``origin`` to every reachable vertex (Dijkstra)."""
+def _shortest_tree(network: RoadNetwork, cost: Sequence[float] | np.ndarray,
+                   origin: int) -> dict[int, list[int]]:
+    """Edge positions of a shortest path from ``origin`` to every reachable vertex (Dijkstra; ``cost``
+    per edge position)."""
     import heapq
 
     dist = {origin: 0.0}

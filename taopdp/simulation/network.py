@@ -146,29 +146,31 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
     root = tree.getroot()
     link_from: dict[str, dict[int, str]] = {}
     for c in root.iter("connection"):
-        if c.get("tl") is not None:
-            link_from.setdefault(c.get("tl"), {})[int(c.get("linkIndex"))] = c.get("from")
+        tl_id = c.get("tl")
+        if tl_id is not None:       # netconvert writes linkIndex and from on every signalled connection
+            link_from.setdefault(tl_id, {})[int(c.attrib["linkIndex"])] = c.attrib["from"]
     signals: dict[str, list[dict]] = {}
     tll = ["<additional>"]
-    for tl in root.iter("tlLogic"):
-        tid = tl.get("id")
+    for tl in root.iter("tlLogic"):      # netconvert writes id, and state and duration on every phase
+        tid = tl.attrib["id"]
         phases = list(tl.iter("phase"))
-        greens = [(i, p) for i, p in enumerate(phases) if "G" in p.get("state") or "g" in p.get("state")]
+        greens = [(i, p) for i, p in enumerate(phases) if "G" in p.attrib["state"] or "g" in p.attrib["state"]]
         approaches = []
         for _, p in greens:
-            src = {link_from[tid][k] for k, ch in enumerate(p.get("state")) if ch in "Gg"}
+            src = {link_from[tid][k] for k, ch in enumerate(p.attrib["state"]) if ch in "Gg"}
             approaches.append(sorted(src))
         demand = [sum(flow_by_sumo.get(s, 0.0) for s in a) for a in approaches]
         # yellow after each green, plus the short all-red clearance phases netconvert adds at some
         # (large) junctions: the greens get the rest of the 100-s cycle
-        fixed = sum(yellow if "y" in p.get("state") else float(p.get("duration")) for p in phases
-                    if not ("G" in p.get("state") or "g" in p.get("state")))
+        fixed = sum(yellow if "y" in p.attrib["state"] else float(p.attrib["duration"]) for p in phases
+                    if not ("G" in p.attrib["state"] or "g" in p.attrib["state"]))
         durations = _split_durations(demand, cycle, yellow, min_green, fixed)
         tll.append(f'    <tlLogic id="{tid}" type="static" programID="0" offset="0">')
         plan = []
         gi = 0
         for p in phases:
-            st = p.get("state")
+            st = p.attrib["state"]
+            dur: float
             if "G" in st or "g" in st:
                 dur = durations[gi]
                 plan.append({"approach": approaches[gi], "green": dur, "demand": round(demand[gi], 1)})
@@ -176,7 +178,7 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
             elif "y" in st:
                 dur = yellow
             else:
-                dur = float(p.get("duration"))
+                dur = float(p.attrib["duration"])
             tll.append(f'        <phase duration="{dur:g}" state="{st}"/>')
         tll.append("    </tlLogic>")
         signals[tid] = plan
