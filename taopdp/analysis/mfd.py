@@ -297,8 +297,8 @@ def study_from_results(results: dict[str, Any], gt, skip_hours: float = 2.0) -> 
     """:class:`MFDStudy` of finished driver runs ``{label: RunResult}`` on the same horizon."""
     if not results:
         raise MFDError("no runs to analyse")
-    truth = None
-    estimates = {}
+    truth: MFDSeries | None = None
+    estimates: dict[str, MFDSeries] = {}
     for label, res in results.items():
         t, e = mfd_of_run(res, gt, label)
         if truth is None:
@@ -306,6 +306,7 @@ def study_from_results(results: dict[str, Any], gt, skip_hours: float = 2.0) -> 
         elif len(t.t) != len(truth.t) or not np.allclose(t.flow, truth.flow, equal_nan=True):
             raise MFDError(f"run {label!r} covers another horizon than the first run")
         estimates[label] = e
+    assert truth is not None                    # set by the first run: results is not empty
     window = truth.t >= skip_hours * 3600.0 - 1e-9
     if not window.any():
         raise MFDError(f"skipping {skip_hours:g} h leaves no interval of the {len(truth.t)}-interval run")

@@ -11,6 +11,9 @@ non-negative factor. The catalogue (DESIGN §4):
     ``f(v) = max(0, (v − 600) / (T_h − 600))``.
 ``none``
     "No Info": ``f(v) = 1``.
+``info``
+    :class:`InfoCurve`, ``f(v) = ½ log₂(1 + σ²(v)/σ₀²)``: the mutual information of an observation
+    now given the last one ``v`` seconds ago (Gaussian model, variogram calibrated from data).
 calibrated
     a :class:`LogCurve` (``a ln(v − b) + k``, the paper's form) or :class:`ExpCurve`
     (``A − B exp(−v / τ)``) fitted by Algorithm 1 (:mod:`taopdp.monitoring.calibrate`) and read
@@ -40,7 +43,10 @@ CURVE_VERSION = 1
 class Curve(Protocol):
     """``f(v)``: non-negative factor of the weight update for revisit intervals ``v`` (s)."""
 
-    kind: str
+    @property
+    def kind(self) -> str:
+        """The curve's type, as written in curve files (read-only: the curves are frozen)."""
+        ...
 
     def __call__(self, v: Any) -> np.ndarray: ...
 
@@ -181,6 +187,72 @@ class ConstantCurve:
         return {"kind": "constant", "name": self.name, "value": self.value}
 
 
+@dataclass(frozen=True)
+class InfoCurve:
+    """Information-theoretic curve: the information (bits) an observation now adds to a stale one.
+
+    Model: given the latest observation ``x(t − v)``, the flow now is ``x(t) ~ N(x(t − v), σ²(v))``
+    with ``σ²(v) = E[(x(t) − x(t − v))²]`` (the empirical variogram of the flow, calibrated by
+    :func:`calibrate_info_curve` over every edge and start interval, as Algorithm 1 does), and an
+    observation is the flow at the data's resolution, ``y = x(t) + ε``, ``ε ~ N(0, σ₀²)`` with
+    ``σ₀² = σ²(Δt)`` (what one interval already changes). The mutual information of ``y`` and
+    ``x(t)`` given the stale value is
+
+        f(v) = ½ log₂(1 + σ²(v) / σ₀²),
+
+    0 at ``v = 0``, ½ bit at ``v = Δt``, growing with the conditional variance (= entropy of the
+    flow given its last observation and the elapsed time, up to a constant). ``σ²`` is linear
+    between the calibrated lags and constant beyond the last one.
+    """
+
+    lags: tuple[float, ...]
+    variance: tuple[float, ...]
+    noise: float
+    #: ``E[x²]``: the variance of the error of the estimate 0 (an edge never observed)
+    prior_variance: float = 0.0
+    name: str = "info"
+    kind: str = "info"
+
+    def __post_init__(self) -> None:
+        if len(self.lags) != len(self.variance) or len(self.lags) < 2:
+            raise CurveError("info curve: lags and variance need the same length >= 2")
+        lg, var = np.asarray(self.lags, float), np.asarray(self.variance, float)
+        if not (np.all(np.isfinite(lg)) and np.all(np.isfinite(var)) and np.all(np.diff(lg) > 0)
+                and np.all(var >= 0) and math.isfinite(self.noise) and self.noise > 0):
+            raise CurveError("info curve: lags increasing, variances >= 0, noise > 0 and finite")
+
+    def conditional_variance(self, v: Any) -> np.ndarray:
+        """``σ²(v)``: variance of the flow ``v`` seconds after an observation of it."""
+        return np.interp(np.asarray(v, dtype=float), self.lags, self.variance)
+
+    def __call__(self, v: Any) -> np.ndarray:
+        return _nonneg(0.5 * np.log2(1.0 + self.conditional_variance(v) / self.noise))
+
+    @property
+    def prior_bits(self) -> float:
+        """``½ log₂(1 + E[x²]/σ₀²)``: what observing an edge with no estimate (0) adds."""
+        return float(0.5 * np.log2(1.0 + self.prior_variance / self.noise))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "info", "name": self.name, "lags": list(self.lags),
+                "variance": list(self.variance), "noise": self.noise,
+                "prior_variance": self.prior_variance}
+
+
+def calibrate_info_curve(values: Any, interval: float, max_lag: int = 60) -> InfoCurve:
+    """:class:`InfoCurve` from an ``(E, T)`` ground truth: ``σ²(kΔt)`` = mean over edges and
+    starts of ``(x[e, t + k] − x[e, t])²`` for ``k = 0 … max_lag``; ``σ₀² = σ²(Δt)``; the prior
+    variance ``E[x²]`` (error of the estimate 0)."""
+    x = np.asarray(values, dtype=float)
+    if x.ndim != 2 or x.shape[1] < 2:
+        raise CurveError(f"info curve: need an (edges, intervals) array, got shape {x.shape}")
+    max_lag = int(min(max_lag, x.shape[1] - 1))
+    var = [0.0] + [float(((x[:, k:] - x[:, :-k]) ** 2).mean()) for k in range(1, max_lag + 1)]
+    lags = tuple(float(k * interval) for k in range(max_lag + 1))
+    return InfoCurve(lags=lags, variance=tuple(var), noise=max(var[1], 1e-9),
+                     prior_variance=float((x ** 2).mean()), name="info-calibrated")
+
+
 #: The paper's calibrated curve, eq. 14 (v in seconds).
 PAPER_EQ14 = LogCurve(a=1.1531, b=573.8506, k=-4.6229, divisor=2.0, name="paper-eq14")
 
@@ -190,7 +262,18 @@ def curve_from_dict(d: Any, src: str = "<dict>") -> Curve:
     if not isinstance(d, dict) or "kind" not in d:
         raise CurveError(f"{src}: a curve is an object with a 'kind' field, got {d!r:.60}")
     kind = d["kind"]
-    fields = {
+    if kind == "info":
+        try:
+            return InfoCurve(lags=tuple(float(x) for x in d["lags"]),
+                             variance=tuple(float(x) for x in d["variance"]),
+                             noise=float(d["noise"]), prior_variance=float(d.get("prior_variance", 0.0)),
+                             name=str(d.get("name", "info")))
+        except KeyError as exc:
+            raise CurveError(f"{src}: info curve lacks field {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
+            raise CurveError(f"{src}: info curve has a non-numeric value ({exc})") from None
+    fields: dict[str, tuple[type[LogCurve] | type[ExpCurve] | type[LinearCurve] | type[ConstantCurve],
+                            tuple[str, ...]]] = {
         "log": (LogCurve, ("a", "b", "k")),
         "exp": (ExpCurve, ("A", "B", "tau")),
         "linear": (LinearCurve, ()),
