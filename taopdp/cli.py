@@ -263,7 +263,7 @@ def verify(
 @app.command("import-tntp")
 def import_tntp(
     folder: Annotated[Path, typer.Argument(help="TNTP network folder (*_net.tntp + node coordinates)")],
-    output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write ('-': standard output)")],
     uavs: Annotated[str, typer.Option(help="'auto' or START:END pairs, e.g. '4:22,22:4'")] = "auto",
     n_uavs: Annotated[int, typer.Option(help="number of UAVs when --uavs auto")] = 2,
     reach: Annotated[float, typer.Option(help="--uavs auto: start and end at most this fraction of the range "
@@ -280,15 +280,19 @@ def import_tntp(
 ) -> None:
     """Build an instance from any TNTP network (units of the known networks are applied)."""
     from taopdp.importers import instance_from_tntp_dir
-    from taopdp.instance import save_instance
+    from taopdp.instance import instance_to_dict
+    from taopdp.output_paths import STDOUT, check_file, write_text
+    from taopdp.strict_json import dumps
 
+    check_file(output, "--output", stdout=True)
     overrides = {k: v for k, v in (("crs", crs), ("coord_unit", coord_unit), ("length_unit", length_unit))
                  if v is not None}
     inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=n_uavs, reach=reach, speed=speed, budget=budget,
                                   decay=decay, weight=weight, lengths=lengths, name=name, **overrides)
-    save_instance(inst, output)
+    write_text(output, dumps(instance_to_dict(inst), indent=1) + "\n")
     lens = [e.length for e in inst.network.edges]
-    console.print(f"{output}: {len(inst.network.nodes)} nodes, {inst.network.n_edges} edges "
+    show = Console(stderr=True, soft_wrap=True) if str(output) == STDOUT else console
+    show.print(f"{output}: {len(inst.network.nodes)} nodes, {inst.network.n_edges} edges "
                   f"({min(lens):,.1f}–{max(lens):,.1f} m), UAVs "
                   + ", ".join(f"{u.id} {u.start}→{u.end}" for u in inst.uavs))
 

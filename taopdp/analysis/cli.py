@@ -2,28 +2,32 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 DEFAULT_DATASET = "instances/groundtruth/sioux-daily-24h.npz"
-DEFAULT_INSTANCE = Path("instances/sioux-gv.json")
+DEFAULT_INSTANCE = "sioux-gv"
 PAPER_POLICIES = "ours,linear,noinfo,otop-rv,otop-rv@100"
 
 
 def mfd_cmd(
     dataset: Annotated[str, typer.Option(help="ground truth (.npz; paper: the 24-h changing-demand "
                                               "dataset) or synthetic[:SEED[:N]]")] = DEFAULT_DATASET,
-    instance: Annotated[Path, typer.Option(help="instance JSON with GV schedules")] = DEFAULT_INSTANCE,
+    instance: Annotated[str, typer.Option(help="instance JSON with GV schedules, or a shipped instance "
+                                               "name (`taopdp instances`)")] = DEFAULT_INSTANCE,
     policies: Annotated[str, typer.Option(help="comma list, NAME or NAME@COVERAGE% "
                                                "(default: the paper's five)")] = PAPER_POLICIES,
     flights: Annotated[int, typer.Option(help="GV legs (paper: 48 = 24 h)")] = 48,
-    start: Annotated[float, typer.Option(help="run start, minutes since the dataset's first interval")] = 0.0,
+    start_min: Annotated[float, typer.Option("--start-min", help="run start, minutes since the dataset's "
+                                                                 "first interval")] = 0.0,
     skip_hours: Annotated[float, typer.Option(help="hours left out at the start (paper: 2)")] = 2.0,
     seed: Annotated[int, typer.Option(help="seed (coverage subset, backend)")] = 0,
     backend: Annotated[str, typer.Option("--backend", "-b", help="enum, cpsat, highs, greedy")] = "enum",
-    output: Annotated[Path, typer.Option("--output", "-o", help="output directory")] = Path("results/mfd"),
+    output: Annotated[Path, typer.Option("--output", "-o", help="output directory (written only when every "
+                                                                "run finished)")] = Path("results/mfd"),
     figures: Annotated[bool, typer.Option(help="write the PNG figures")] = True,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
 ) -> None:
@@ -37,19 +41,24 @@ def mfd_cmd(
     from taopdp.analysis.mfd import MFDError, parse_runs, run_mfd_study
     from taopdp.analysis.mfd_report import write_mfd_outputs
     from taopdp.instance import load_instance
+    from taopdp.library import resolve
     from taopdp.monitoring.estimation import dataset_from_spec
+    from taopdp.output_paths import check_folder
 
+    check_folder(output, "--output")  # before the five policies run, not after
     if flights < 1:
         raise MFDError(f"--flights must be >= 1, got {flights}")
+    if not (math.isfinite(start_min) and start_min >= 0):
+        raise MFDError(f"--start-min: expected minutes >= 0, got {start_min!r}")
     runs = parse_runs(policies)
-    inst = load_instance(instance)
+    inst = load_instance(resolve(instance))
     gt = dataset_from_spec(dataset, inst)
     console = Console(stderr=True)
     with Progress(TextColumn("[bold]runs"), BarColumn(), MofNCompleteColumn(),
                   TextColumn("{task.description}"), TimeElapsedColumn(), console=console,
                   disable=quiet or not console.is_terminal) as bar:
         task = bar.add_task("", total=len(runs))
-        study, _ = run_mfd_study(inst, gt, runs, flights=flights, start=60.0 * start, seed=seed,
+        study, _ = run_mfd_study(inst, gt, runs, flights=flights, start=60.0 * start_min, seed=seed,
                                  backend=backend, skip_hours=skip_hours,
                                  on_run=lambda lab, k, n: bar.update(task, completed=k, description=lab))
     paths = write_mfd_outputs(study, output, figures=figures)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -11,6 +10,7 @@ import numpy as np
 from taopdp.analysis.figures import _color, _plt, _save
 from taopdp.analysis.mfd import PLOTS, MFDSeries, MFDStudy, evaluate_fit, fit
 from taopdp.instance import atomic_write_text
+from taopdp.strict_json import dumps
 
 AXIS = {"flow": "average flow (veh / 10 min)", "density": "average density (veh / km)",
         "speed": "average speed (m / s)"}
@@ -54,7 +54,8 @@ ERROR_COLUMNS = ["label", "intervals", "rmse_flow", "rmse_density", "rmse_speed"
 def errors_csv(study: MFDStudy) -> str:
     lines = [",".join(ERROR_COLUMNS)]
     for e in study.errors:
-        lines.append(",".join(str(e[c]) if c in ("label", "intervals") else f"{e[c]:.6g}"
+        lines.append(",".join(str(e[c]) if c in ("label", "intervals") else
+                              (f"{e[c]:.6g}" if math.isfinite(e[c]) else "")  # missing: empty cell
                               for c in ERROR_COLUMNS))
     return "\n".join(lines) + "\n"
 
@@ -145,6 +146,27 @@ def plot_hysteresis(study: MFDStudy, path: Path, label: str = "ours") -> Path:
     return _save(fig, path)
 
 
+def mfd_json(study: MFDStudy) -> str:
+    """``mfd.json``: config and errors as strict JSON; an error that does not exist (e.g. a fit RMSE
+    when the two series share no x range) is ``null`` with the reason in ``null_reasons``."""
+    errors, reasons = [], {}
+    for e in study.errors:
+        row = {}
+        for k, v in e.items():
+            if isinstance(v, np.generic):
+                v = v.item()
+            if isinstance(v, float) and not math.isfinite(v):
+                reasons[k] = ("the two series share no x range" if k.startswith("fit_rmse")
+                              else "no interval with a finite value in both series")
+                v = None
+            row[k] = v
+        errors.append(row)
+    doc = {"config": study.config, "errors": errors}
+    if reasons:
+        doc["null_reasons"] = reasons
+    return dumps(doc, indent=1, default=float) + "\n"
+
+
 def write_mfd_outputs(study: MFDStudy, outdir: str | Path, figures: bool = True) -> dict[str, Path]:
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
@@ -152,8 +174,7 @@ def write_mfd_outputs(study: MFDStudy, outdir: str | Path, figures: bool = True)
     for name, key, text in (("mfd-averages.csv", "averages_csv", averages_csv(study)),
                             ("mfd-errors.csv", "errors_csv", errors_csv(study)),
                             ("mfd-errors.md", "errors_md", errors_markdown(study)),
-                            ("mfd.json", "json", json.dumps({"config": study.config, "errors": study.errors},
-                                                            indent=1, default=float) + "\n")):
+                            ("mfd.json", "json", mfd_json(study))):
         atomic_write_text(out / name, text)
         paths[key] = out / name
     if figures:

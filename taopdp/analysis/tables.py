@@ -12,12 +12,15 @@ from collections.abc import Mapping, Sequence
 
 import pandas as pd
 
-POLICY_LABELS = {"ours": "Our Model", "linear": "Linear Info", "noinfo": "No Info", "otop-rv": "OTOP-RV"}
-POLICY_ORDER = ("ours", "linear", "noinfo", "otop-rv")
+POLICY_LABELS = {"ours": "Our Model", "linear": "Linear Info", "noinfo": "No Info", "otop-rv": "OTOP-RV",
+                 "linear-d2": "Linear Info (D²)", "expected-error": "Expected Error",
+                 "info-gain": "Info Gain"}
+POLICY_ORDER = ("ours", "linear", "noinfo", "otop-rv", "linear-d2", "expected-error", "info-gain")
 
 
 def order_policies(policies) -> list[str]:
-    """Distinct policies in the paper's order (ours, linear, noinfo, otop-rv), others after."""
+    """Distinct policies in the paper's order (ours, linear, noinfo, otop-rv), then the variants
+    (linear-d2, expected-error, info-gain), others after."""
     ps = list(dict.fromkeys(policies))
     return [p for p in POLICY_ORDER if p in ps] + [p for p in ps if p not in POLICY_ORDER]
 
@@ -89,7 +92,8 @@ def comparison_markdown(piv: pd.DataFrame, paper: pd.DataFrame, title: str = "")
     for pct in piv.index:
         here = piv.loc[pct, cols]
         ref = paper.loc[pct, cols] if pct in paper.index else pd.Series(float("nan"), index=cols)
-        cells = [f"{h:.3f} ({r:.3f})" for h, r in zip(here, ref, strict=True)]
+        # a cell the paper does not give (a coverage outside its table) is compared with nothing
+        cells = [f"{h:.3f} ({r:.3f})" if pd.notna(r) else f"{h:.3f} (—)" for h, r in zip(here, ref, strict=True)]
         bh = label(here.idxmin()) if here.notna().any() else "—"
         bp = label(ref.idxmin()) if ref.notna().any() else "—"
         out.append(f"| {coverage_label(pct)} | " + " | ".join(cells) + f" | {bh} | {bp} |")
@@ -102,5 +106,8 @@ def comparison_csv(piv: pd.DataFrame, paper: pd.DataFrame) -> str:
         for p in piv.columns:
             h = piv.loc[pct, p]
             r = paper.loc[pct, p] if (p in paper.columns and pct in paper.index) else float("nan")
-            lines.append(f"{coverage_label(pct)},{label(p)},{h:.4f},{r:.4f},{h - r:.4f}")
+            if pd.isna(r):  # not in the paper's table: empty cells, not "nan"
+                lines.append(f"{coverage_label(pct)},{label(p)},{h:.4f},,")
+            else:
+                lines.append(f"{coverage_label(pct)},{label(p)},{h:.4f},{r:.4f},{h - r:.4f}")
     return "\n".join(lines) + "\n"

@@ -14,19 +14,29 @@ import typer
 def experiment_cmd(
     spec: Annotated[Path | None, typer.Argument(help="grid spec (TOML), e.g. experiments/static.toml")] = (
         None),
-    instance: Annotated[Path | None, typer.Option(help="instance JSON with GV schedules")] = None,
+    instance: Annotated[str | None, typer.Option(help="instance JSON with GV schedules, or a shipped "
+                                                      "instance name (`taopdp instances`)")] = None,
     dataset: Annotated[str | None, typer.Option(help="ground truth (.npz) or synthetic[:SEED[:N]]")] = None,
-    name: Annotated[str | None, typer.Option(help="grid name (default output: results/NAME)")] = None,
+    name: Annotated[str | None, typer.Option(help="grid name (default output: results/NAME, or "
+                                                  "results/NAME/SETTINGS-HASH when flags change the "
+                                                  "spec's settings)")] = None,
     flights: Annotated[int | None, typer.Option(help="GV legs per run (paper: 20)")] = None,
     scenarios: Annotated[int | None, typer.Option(help="number of scenarios")] = None,
-    spacing: Annotated[float | None, typer.Option(help="minutes between scenario starts")] = None,
-    first: Annotated[float | None, typer.Option(help="start of the first scenario, minutes")] = None,
+    spacing_min: Annotated[float | None, typer.Option("--spacing-min", help="minutes between scenario "
+                                                                            "starts")] = None,
+    first_min: Annotated[float | None, typer.Option("--first-min", help="start of the first scenario, "
+                                                                        "minutes")] = None,
     policies: Annotated[str | None, typer.Option(help="comma list: ours,linear,noinfo,otop-rv")] = None,
     coverages: Annotated[str | None, typer.Option(help="comma list of percentages: 0,25,50,75,100")] = None,
     seeds: Annotated[str | None, typer.Option(help="comma list of seeds")] = None,
     backends: Annotated[str | None, typer.Option(help="comma list of backends (enum, cpsat, …)")] = None,
-    output: Annotated[Path | None, typer.Option("--output", "-o", help="output directory")] = None,
-    cache: Annotated[Path | None, typer.Option(help="run cache directory (default OUTPUT/cache)")] = None,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="output directory (refused if it "
+                                                                       "holds results of other settings, "
+                                                                       "see --force)")] = None,
+    cache: Annotated[Path | None, typer.Option(help="run cache directory (default OUTPUT/cache; for "
+                                                    "changed settings the spec's own cache)")] = None,
+    force: Annotated[bool, typer.Option(help="replace results of other settings, or different results, "
+                                             "in OUTPUT (e.g. the shipped results/NAME)")] = False,
     fresh: Annotated[bool, typer.Option(help="delete the cache first (repeat every run)")] = False,
     scheduler: Annotated[str | None, typer.Option(help="address of a running Dask scheduler")] = None,
     workers: Annotated[int | None, typer.Option(help="LocalCluster workers (default: cores)")] = None,
@@ -39,11 +49,15 @@ def experiment_cmd(
 
     Finished runs are cached under their input hash: re-running resumes an interrupted grid.
 
-    Flags override the spec file; without SPEC give --instance, --dataset, --scenarios, --spacing.
+    Flags override the spec file; without SPEC give --instance, --dataset, --scenarios, --spacing-min.
+    Results of other settings are never replaced: flags that change the spec's settings write to
+    results/NAME/SETTINGS-HASH; the spec's own settings update results/NAME only when the results
+    are identical (or with --force).
     """
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from taopdp.experiments.outputs import guard_results, guard_settings, settings_hash
     from taopdp.experiments.runner import default_output, run_experiment
     from taopdp.experiments.spec import (
         GridSpec,
@@ -54,6 +68,8 @@ def experiment_cmd(
         parse_percentages,
         scenario_starts,
     )
+    from taopdp.library import resolve
+    from taopdp.output_paths import check_folder
 
     if workers is not None and workers < 1:
         raise SpecError(f"--workers must be >= 1, got {workers}")
@@ -62,31 +78,39 @@ def experiment_cmd(
     if spec is not None:
         grid = load_spec(spec)
         sc = None
-        if scenarios is not None or spacing is not None or first is not None:
+        own = grid
+        if scenarios is not None or spacing_min is not None or first_min is not None:
             old = grid.scenarios
             step = (old[1].start - old[0].start) if len(old) > 1 else 0.0
             sc = scenario_starts(scenarios if scenarios is not None else len(old),
-                                 60.0 * spacing if spacing is not None else step,
-                                 60.0 * first if first is not None else old[0].start)
+                                 60.0 * spacing_min if spacing_min is not None else step,
+                                 60.0 * first_min if first_min is not None else old[0].start)
     else:
         if instance is None or dataset is None or scenarios is None:
             raise SpecError("without a SPEC file give --instance, --dataset and --scenarios (and --spacing)")
-        sc = scenario_starts(scenarios, 60.0 * (spacing or 0.0), 60.0 * (first or 0.0))
-        grid = GridSpec(name=name or "grid", instance=str(instance), dataset=dataset, scenarios=sc)
+        sc = scenario_starts(scenarios, 60.0 * (spacing_min or 0.0), 60.0 * (first_min or 0.0))
+        grid = GridSpec(name=name or "grid", instance=str(resolve(instance)), dataset=dataset, scenarios=sc)
+        own = None
+    new_coverages = parse_percentages(coverages) if coverages else None
     grid = grid.with_overrides(
+        paper=_paper_on(grid.paper, grid.coverages, new_coverages) if new_coverages else None,
         name=name,
-        instance=str(instance) if instance is not None else None,
+        instance=str(resolve(instance)) if instance is not None else None,
         dataset=dataset,
         scenarios=sc,
         flights=flights,
         policies=parse_list(policies, "policies") if policies else None,
-        coverages=parse_percentages(coverages) if coverages else None,
+        coverages=new_coverages,
         seeds=parse_ints(seeds, "seeds") if seeds else None,
         backends=parse_list(backends, "backends") if backends else None,
     )
-    if grid.paper and len(next(iter(grid.paper.values()))) != len(grid.coverages):
-        grid = grid.with_overrides(paper={})  # coverages changed by a flag: the reference no longer fits
-    out = output or default_output(grid)
+    variant = own is not None and settings_hash(grid) != settings_hash(own)
+    out = output or (default_output(grid) / settings_hash(grid) if variant else default_output(grid))
+    if cache is None and output is None and variant:
+        cache = default_output(grid) / "cache"  # runs are cached by their inputs: shared with the spec's
+    check_folder(out, "--output")  # before any run: a wrong path fails in one line
+    check_folder(cache, "--cache")
+    guard_settings(out, grid, force=force)
     console = Console(stderr=True)
     typer.echo(f"grid {grid.name!r}: {len(grid.scenarios)} scenarios × {len(grid.policies)} policies × "
                f"{len(grid.coverages)} coverages × {len(grid.seeds)} seeds × {len(grid.backends)} backends "
@@ -96,7 +120,7 @@ def experiment_cmd(
         from taopdp.instance import load_instance
         from taopdp.monitoring.estimation import dataset_from_spec
 
-        inst = load_instance(grid.instance)
+        inst = load_instance(resolve(grid.instance))
         keys = plan_runs(grid.runs(), inst, dataset_from_spec(grid.dataset, inst))
         c = ResultCache(cache or Path(out) / "cache")
         typer.echo(f"{sum(k in c for k in keys)} of {len(keys)} runs cached in {c.directory}")
@@ -116,7 +140,9 @@ def experiment_cmd(
 
         result, paths = run_experiment(grid, out, cache_dir=cache, fresh=fresh, scheduler=scheduler,
                                        workers=workers, serial=serial, figures=figures, on_start=on_start,
-                                       on_result=on_result)
+                                       on_result=on_result,
+                                       before_write=lambda res: guard_results(out, res, force=force,
+                                                                              cache=cache or Path(out) / "cache"))
     rate = f", {result.runs_per_minute:.1f} runs/min" if result.executed else ""
     typer.echo(f"{len(result.rows)} of {len(result.runs)} runs finished ({result.executed} executed, "
                f"{result.cached} from the cache) in {result.wall_time:.1f} s on {result.workers} "
@@ -130,6 +156,15 @@ def experiment_cmd(
                        f"{run.backend}: {msg}", err=True)
         typer.echo(f"{len(result.failures)} run(s) failed", err=True)
         raise typer.Exit(1)
+
+
+def _paper_on(paper: dict[str, tuple[float, ...]], old: tuple[float, ...],
+              new: tuple[float, ...]) -> dict[str, tuple[float, ...]]:
+    """The paper's reference table (one value per coverage of ``old``) laid out on the coverages
+    ``new``: a coverage the paper does not give is ``nan`` (compared nowhere, written as null)."""
+    pos = {round(c, 9): k for k, c in enumerate(old)}
+    return {p: tuple(vals[pos[round(c, 9)]] if round(c, 9) in pos else float("nan") for c in new)
+            for p, vals in paper.items()}
 
 
 def register(app: typer.Typer) -> None:

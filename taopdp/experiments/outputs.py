@@ -13,11 +13,108 @@ import numpy as np
 import pandas as pd
 
 from taopdp.analysis import figures, tables
+from taopdp.errors import TaopdpError
 from taopdp.experiments.grid import GridResult, rows_arrays
 from taopdp.experiments.spec import GridSpec
 from taopdp.instance import atomic_write_text
+from taopdp.strict_json import dumps
 
 log = logging.getLogger("taopdp.experiments")
+
+#: Columns of ``results.csv`` that are measured, not computed: left out when results are compared.
+TIMING_COLUMNS = ("solver_time", "wall_time", "driver_time")
+
+
+class OutputGuardError(TaopdpError):
+    """An output folder that holds results this grid must not replace (without ``--force``)."""
+
+
+def settings_dict(spec: GridSpec | dict[str, Any]) -> dict[str, Any]:
+    """What decides a grid's results, independent of where it runs: the scenario starts, flights,
+    policies (and their parameters), coverages, seeds, backends, and the instance and dataset by
+    file name. Name, description and the paper's reference table do not count."""
+    d = _spec_dict(spec) if isinstance(spec, GridSpec) else dict(spec)
+
+    def base(x: Any) -> str:
+        x = str(x)
+        return x if x.startswith("synthetic") else Path(x).name
+
+    return {
+        "instance": base(d["instance"]),
+        "dataset": base(d["dataset"]),
+        "scenarios": [round(float(s["start_s"]), 6) for s in d["scenarios"]],
+        "flights": int(d["flights"]),
+        "policies": list(d["policies"]),
+        "policy_params": d.get("policy_params") or {},
+        "coverages": [round(float(c), 9) for c in d["coverages"]],
+        "seeds": [int(x) for x in d["seeds"]],
+        "backends": list(d["backends"]),
+    }
+
+
+def settings_hash(spec: GridSpec | dict[str, Any]) -> str:
+    """12 hex digits of the SHA-256 of :func:`settings_dict` (the folder name of a variant)."""
+    import hashlib
+
+    text = dumps(settings_dict(spec), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def recorded_settings(outdir: str | Path) -> str | None:
+    """The settings hash of the grid whose ``grid.json`` is in ``outdir`` (``None``: no grid there)."""
+    f = Path(outdir) / "grid.json"
+    if not f.is_file():
+        return None
+    try:
+        doc = json.loads(f.read_text())
+        return doc.get("settings_hash") or settings_hash(doc["spec"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return "unreadable"
+
+
+def guard_settings(outdir: str | Path, spec: GridSpec, *, force: bool, option: str = "--output") -> None:
+    """Refuse to write ``spec``'s results over those of other settings in ``outdir`` (e.g. the
+    shipped ``results/static`` after ``--flights 2``), unless ``force``. Called before any run."""
+    rec = recorded_settings(outdir)
+    mine = settings_hash(spec)
+    if rec is None or rec == mine or force:
+        return
+    raise OutputGuardError(
+        f"{option}: {outdir} holds the results of other settings (grid.json: settings {rec}, this grid: "
+        f"{mine}); write elsewhere with -o DIR (e.g. {Path(outdir) / mine}) or pass --force to replace them")
+
+
+def _comparable(df: pd.DataFrame) -> pd.DataFrame:
+    cols = [c for c in df.columns if c not in TIMING_COLUMNS]
+    out = df[cols].copy()
+    for c in out.columns:
+        if pd.api.types.is_float_dtype(out[c]):
+            out[c] = out[c].round(9)
+    return out.sort_values([c for c in ("run_key", "scenario", "policy", "coverage") if c in out.columns],
+                           kind="stable").reset_index(drop=True)
+
+
+def guard_results(outdir: str | Path, result: GridResult, *, force: bool, cache: str | Path | None = None) -> None:
+    """Refuse to replace the results in ``outdir`` (same settings) by different ones, unless
+    ``force``: the shipped reference results change only on purpose. Called before writing."""
+    f = Path(outdir) / "results.csv"
+    if force or not f.is_file():
+        return
+    try:
+        old = pd.read_csv(f)
+    except (OSError, ValueError):
+        return
+    new = result.table()
+    a, b = _comparable(old), _comparable(new)
+    same = list(a.columns) == list(b.columns) and a.shape == b.shape
+    if same:
+        same = bool(((a == b) | (a.isna() & b.isna())).all().all())
+    if same:
+        return
+    where = f" (the runs are cached in {cache}: rerunning is quick)" if cache else ""
+    raise OutputGuardError(
+        f"--output: {outdir}: these results differ from the ones there ({len(new)} rows here, {len(old)} "
+        f"there); nothing was written{where}; write them elsewhere with -o DIR or pass --force to replace them")
 
 
 def edge_table(result: GridResult) -> pd.DataFrame:
@@ -102,6 +199,7 @@ def write_grid_outputs(result: GridResult, outdir: str | Path, spec: GridSpec | 
         "format": "taopdp-grid",
         "version": 1,
         "spec": _spec_dict(spec) if spec else None,
+        "settings_hash": settings_hash(spec) if spec else None,
         "runs": len(result.runs),
         "finished": len(result.rows),
         "executed": result.executed,
@@ -113,7 +211,7 @@ def write_grid_outputs(result: GridResult, outdir: str | Path, spec: GridSpec | 
         "run_wall_time_sum_s": float(table["wall_time"].sum()) if not table.empty else 0.0,
         "failures": [{"run": asdict(r), "error": msg} for r, msg in result.failures],
     }
-    text("grid.json", "grid_json", json.dumps(meta, indent=1, default=str) + "\n")
+    text("grid.json", "grid_json", dumps(meta, indent=1, default=str) + "\n")
     if figures_too and not table.empty:
         paths["bar_png"] = figures.plot_bar(piv, out / "mae-bar.png", paper)
         paths["scenario_png"] = figures.plot_scenarios(table, out / "mae-scenario.png")
@@ -125,5 +223,7 @@ def write_grid_outputs(result: GridResult, outdir: str | Path, spec: GridSpec | 
 
 def _spec_dict(spec: GridSpec) -> dict[str, Any]:
     d = asdict(spec)
+    # the paper's table is laid out on the grid's coverages; a coverage it does not give is null
+    d["paper"] = {p: [None if v is None or v != v else v for v in vals] for p, vals in spec.paper.items()}
     d["scenarios"] = [{"name": s.name, "start_s": s.start} for s in spec.scenarios]
     return d

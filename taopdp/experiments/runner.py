@@ -30,11 +30,13 @@ def run_experiment(
     client=None,
     on_start: Callable[[int, int], None] | None = None,
     on_result: Callable[[dict[str, Any], int, int], None] | None = None,
+    before_write: Callable[[GridResult], None] | None = None,
 ) -> tuple[GridResult, dict[str, Path]]:
     """Run ``spec`` (resuming from the cache) and write its outputs to ``output``.
 
-    The cache defaults to ``OUTPUT/cache``; ``fresh`` deletes it first. Returns the grid result and
-    the paths written.
+    The cache defaults to ``OUTPUT/cache``; ``fresh`` deletes it first. ``before_write`` (if given)
+    sees the result before any output is written and may refuse it by raising. Returns the grid
+    result and the paths written.
     """
     from taopdp.instance import load_instance
 
@@ -42,9 +44,13 @@ def run_experiment(
     cache = Path(cache_dir) if cache_dir is not None else out / "cache"
     if fresh and cache.is_dir():
         shutil.rmtree(cache)
-    instance = load_instance(spec.instance)
+    from taopdp.library import resolve
+
+    instance = load_instance(resolve(spec.instance))
     gt = dataset_from_spec(spec.dataset, instance)
     result = run_grid(spec.runs(), instance, gt, cache_dir=cache, client=client, scheduler=scheduler,
                       workers=workers, serial=serial, on_start=on_start, on_result=on_result)
+    if before_write is not None:
+        before_write(result)
     paths = write_grid_outputs(result, out, spec, figures_too=figures)
     return result, paths

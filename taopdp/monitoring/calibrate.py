@@ -19,7 +19,6 @@ Normalisation (the paper prints eq. 14 as the fit divided by 2 and does not say 
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +32,7 @@ from taopdp.monitoring.curves import CURVE_FORMAT, CURVE_VERSION, ExpCurve, LogC
 from taopdp.monitoring.errors import CurveError, DatasetError
 from taopdp.monitoring.estimation import forward_fill, instance_flow
 from taopdp.simulation.dataset import GroundTruth
+from taopdp.strict_json import dumps
 
 if TYPE_CHECKING:
     from taopdp.instance import Instance
@@ -104,10 +104,11 @@ class Fit:
     r2: float
     rmse: float
 
-    def curve(self, divisor: float = 1.0, name: str | None = None):
+    def curve(self, divisor: float = 1.0, name: str | None = None) -> LogCurve | ExpCurve:
+        p = self.params                                  # a, b, k (log) or A, B, tau (exp)
         if self.kind == "log":
-            return LogCurve(divisor=divisor, name=name or "calibrated-log", **self.params)
-        return ExpCurve(divisor=divisor, name=name or "calibrated-exp", **self.params)
+            return LogCurve(p["a"], p["b"], p["k"], divisor=divisor, name=name or "calibrated-log")
+        return ExpCurve(p["A"], p["B"], p["tau"], divisor=divisor, name=name or "calibrated-exp")
 
 
 def _r2(y: np.ndarray, yhat: np.ndarray) -> tuple[float, float]:
@@ -214,12 +215,12 @@ class Calibration:
         p = self.points
         fits = {}
         for kind, f in self.fits.items():
+            entry: dict[str, Any] = {"params": f.params, "r2": f.r2, "rmse": f.rmse}
             try:
-                curve = self.curve(kind).to_dict()
-            except CurveError as exc:
-                curve = None
-                self.meta.setdefault("warnings", []).append(str(exc))
-            fits[kind] = {"params": f.params, "r2": f.r2, "rmse": f.rmse, "curve": curve}
+                entry["curve"] = self.curve(kind).to_dict()
+            except CurveError as exc:  # a fit that cannot be normalised: null, with the reason
+                entry["curve"], entry["curve_reason"] = None, str(exc)
+            fits[kind] = entry
         return {
             "format": CURVE_FORMAT,
             "version": CURVE_VERSION,
@@ -237,8 +238,15 @@ class Calibration:
             "meta": self.meta,
         }
 
+    def to_json(self) -> str:
+        """The curve file's text: strict JSON (no ``NaN``/``Infinity``; see :mod:`taopdp.strict_json`)."""
+        return dumps(self.to_dict(), indent=1) + "\n"
+
     def save(self, path: str | Path) -> None:
-        atomic_write_text(path, json.dumps(self.to_dict(), indent=1) + "\n")
+        """Write the curve file atomically, after checking that the fit in use can be normalised
+        (:class:`CurveError` otherwise, and nothing is written)."""
+        self.curve()
+        atomic_write_text(path, self.to_json())
 
 
 def calibrate(

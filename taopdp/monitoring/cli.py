@@ -52,12 +52,17 @@ def calibrate_cmd(
     dataset: Annotated[
         str, typer.Argument(help="ground-truth dataset (.npz), or synthetic[:SEED[:INTERVALS]]")
     ],
-    output: Annotated[Path, typer.Option("--output", "-o", help="curve JSON")] = Path("curve.json"),
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="curve JSON ('-': standard output, no PNG unless --plot)")
+    ] = Path("curve.json"),
     plot: Annotated[
         Path | None,
         typer.Option(help="PNG of error vs revisit interval with the fits (default: OUTPUT with .png)"),
     ] = None,
-    instance: Annotated[Path | None, typer.Option(help="instance whose edges (and order) to use")] = None,
+    instance: Annotated[
+        str | None,
+        typer.Option(help="instance whose edges (and order) to use: file or shipped name (`taopdp instances`)"),
+    ] = None,
     reps: Annotated[int, typer.Option(help="repetitions per S (Algorithm 1: 10)")] = 10,
     seed: Annotated[int, typer.Option(help="seed of the random edge selection")] = 0,
     sizes: Annotated[
@@ -73,13 +78,28 @@ def calibrate_cmd(
     use: Annotated[str, typer.Option(help="fit used by `run --curve FILE`: log (paper) or exp")] = "log",
 ) -> None:
     """Algorithm 1: information-loss curve from DATASET; fit a·ln(t − b) + k and A − B·exp(−t/τ)."""
-    from taopdp.monitoring.calibrate import calibrate
+    from taopdp.monitoring.calibrate import NORMALISATIONS, calibrate
+    from taopdp.output_paths import STDOUT, check_file, write_text
 
+    # everything is checked before Algorithm 1 runs; nothing is written unless all of it succeeds
+    to_stdout = str(output) == STDOUT
+    check_file(output, "--output", stdout=True)
+    png_path = plot if plot is not None else (None if to_stdout else output.with_suffix(".png"))
+    check_file(png_path, "--plot")
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise MonitoringCliError(f"--horizon: flight duration T_h must be a finite number > 0 s, got {horizon!r}")
+    if reps < 1:
+        raise MonitoringCliError(f"--reps: must be >= 1, got {reps}")
+    if normalise not in NORMALISATIONS:
+        raise MonitoringCliError(f"--normalise: expected one of {', '.join(NORMALISATIONS)}, got {normalise!r}")
+    if use not in ("log", "exp"):
+        raise MonitoringCliError(f"--use: expected log or exp, got {use!r}")
     inst = None
     if instance is not None:
         from taopdp.instance import load_instance
+        from taopdp.library import resolve
 
-        inst = load_instance(instance)
+        inst = load_instance(resolve(instance))
     gt = dataset_from_spec(dataset, inst)
     cal = calibrate(
         gt,
@@ -93,25 +113,32 @@ def calibrate_cmd(
         use=use,
         source=dataset,
     )
-    cal.save(output)
-    from taopdp.monitoring.plots import plot_calibration
+    c = cal.curve()  # the curve `run --curve` will use: fails here (CurveError) before anything is written
+    text = cal.to_json()
+    write_text(output, text)
+    png = None
+    if png_path is not None:
+        from taopdp.monitoring.plots import plot_calibration
 
-    png = plot_calibration(cal, plot or output.with_suffix(".png"))
+        png = plot_calibration(cal, png_path)
     for kind, f in cal.fits.items():
         params = ", ".join(f"{k} = {v:.6g}" for k, v in f.params.items())
-        typer.echo(f"{kind:>3}: {params}   R² = {f.r2:.4f}   RMSE = {f.rmse:.4g}")
-    c = cal.curve()
+        typer.echo(f"{kind:>3}: {params}   R² = {f.r2:.4f}   RMSE = {f.rmse:.4g}", err=to_stdout)
     typer.echo(
         f"normalise: {normalise} (divisor {cal.divisor():.6g}); f(600) = {float(c(600.0)):.4f}, "
-        f"f(1800) = {float(c(1800.0)):.4f}, f(3600) = {float(c(3600.0)):.4f}"
+        f"f(1800) = {float(c(1800.0)):.4f}, f(3600) = {float(c(3600.0)):.4f}",
+        err=to_stdout,
     )
-    typer.echo(f"curve written to {output}, plot to {png}")
+    typer.echo(f"curve written to {output}" + (f", plot to {png}" if png else ""), err=to_stdout)
 
 
 def run_cmd(
     instance: Annotated[
-        Path,
-        typer.Argument(help="instance JSON with GV schedules, or a scenario JSON (instances/scenarios/)"),
+        str,
+        typer.Argument(
+            help="instance JSON with GV schedules, a scenario JSON (instances/scenarios/), "
+            "or a shipped instance name (`taopdp instances`)"
+        ),
     ],
     dataset: Annotated[
         str, typer.Option(help="ground-truth dataset (.npz), or synthetic[:SEED[:INTERVALS]]")
@@ -126,9 +153,9 @@ def run_cmd(
     backend: Annotated[
         str, typer.Option("--backend", "-b", help="enum, cpsat, highs, greedy, pyomo:NAME")
     ] = "enum",
-    output: Annotated[Path, typer.Option("--output", "-o", help="run JSON (CSVs and PNGs beside it)")] = Path(
-        "run.json"
-    ),
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="run JSON (CSVs, PNGs and the checkpoint beside it)")
+    ] = Path("run.json"),
     curve: Annotated[
         str,
         typer.Option(
@@ -140,7 +167,14 @@ def run_cmd(
     threads: Annotated[int, typer.Option(help="solver threads")] = 1,
     decay: Annotated[float | None, typer.Option(help="override the instance's decay constant c, s")] = None,
     fixed_sensors: Annotated[str, typer.Option(help="comma-separated edge ids with fixed sensors")] = "",
-    plots: Annotated[bool, typer.Option(help="write the routes and MAE PNGs")] = True,
+    plots: Annotated[bool, typer.Option(help="write the routes, MAE and per-edge MAE map PNGs")] = True,
+    plot_flights: Annotated[
+        str,
+        typer.Option(
+            help="flights drawn in the routes PNG: 'auto' (all up to 8, else the first 4 and last 4), "
+            "'all', or numbers from 1 like '1,2,20' or '1-4,20'"
+        ),
+    ] = "auto",
     fresh: Annotated[bool, typer.Option(help="ignore (overwrite) an existing checkpoint")] = False,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
 ) -> None:
@@ -149,12 +183,18 @@ def run_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from taopdp.instance import load_instance
+    from taopdp.library import resolve
     from taopdp.monitoring.driver import run_policy
-    from taopdp.monitoring.outputs import output_paths, write_outputs
+    from taopdp.monitoring.outputs import check_output_paths, output_paths, write_outputs
+    from taopdp.monitoring.plots import parse_flight_selection
     from taopdp.monitoring.scenario import is_scenario_file, load_scenario
     from taopdp.plan import SolveOptions
 
+    paths = output_paths(output)
+    check_output_paths(output, plots=plots)  # before any work: a wrong path fails in one line
+    parse_flight_selection(plot_flights, None)  # syntax checked now, the range once flights is known
     events, observations, fixed = (), (), [s for s in fixed_sensors.split(",") if s.strip()]
+    instance = resolve(instance)
     if is_scenario_file(instance):
         sc = load_scenario(instance)
         inst = sc.instance
@@ -171,7 +211,7 @@ def run_cmd(
             raise MonitoringCliError(f"--decay must be > 0 seconds, got {decay!r}")
         inst = dataclasses.replace(inst, decay=decay)
     gt = dataset_from_spec(dataset, inst)
-    paths = output_paths(output)
+    selected = parse_flight_selection(plot_flights, flights)
     ckpt = paths["checkpoint"]
     if fresh:
         ckpt.unlink(missing_ok=True)
@@ -220,15 +260,16 @@ def run_cmd(
         )
     written = write_outputs(result, output)
     if plots:
-        from taopdp.monitoring.plots import plot_mae, plot_routes
+        from taopdp.monitoring.plots import plot_edge_mae, plot_mae, plot_routes
 
-        plot_routes(inst, result, paths["routes_png"])
+        plot_routes(inst, result, paths["routes_png"], select=selected)
         plot_mae(result, paths["mae_png"])
+        plot_edge_mae(inst, result, paths["mae_map_png"])
     ckpt.unlink(missing_ok=True)
     if result.replayed:
         typer.echo(f"resumed: {result.replayed} flights replayed from the checkpoint")
     typer.echo(result.summary_line())
-    extra = f", {paths['routes_png'].name}, {paths['mae_png'].name}" if plots else ""
+    extra = f", {paths['routes_png'].name}, {paths['mae_png'].name}, {paths['mae_map_png'].name}" if plots else ""
     typer.echo(
         f"written: {written['json']}, {written['mae_interval'].name}, {written['mae_edge'].name}{extra}"
     )

@@ -122,6 +122,11 @@ def load_scenario(path: str | Path) -> Scenario:
     if not isinstance(data.get("instance"), str):
         raise ScenarioError(f"{src}: instance: required path to an instance file")
     inst_path = (Path(path).parent / data["instance"]).resolve()
+    if not inst_path.exists():  # not a file beside the scenario: a shipped instance name
+        from taopdp.library import names, resolve
+
+        if data["instance"] in names():
+            inst_path = resolve(data["instance"])
     instance = load_instance(inst_path)
     fixed = data.get("fixed_sensors", [])
     if not isinstance(fixed, list) or not all(isinstance(x, str) for x in fixed):

@@ -9,6 +9,9 @@ import typer
 
 from taopdp.errors import TaopdpError
 
+#: Help of the instance arguments (a path, or a name that :func:`taopdp.library.resolve` finds).
+INSTANCE_HELP = "Instance JSON file, or the name of a shipped instance (`taopdp instances`)."
+
 app = typer.Typer(help="SUMO ground truth: network build and recording runs.", no_args_is_help=True)
 
 
@@ -18,7 +21,7 @@ def _echo(msg: str) -> None:
 
 @app.command("build-network")
 def build_network_cmd(
-    instance: Path = typer.Argument(..., help="Instance JSON file."),
+    instance: str = typer.Argument(..., help=INSTANCE_HELP),
     output: Path = typer.Option(Path("sumo-net"), "--output", "-o", help="Output directory."),
     trips: Path | None = typer.Option(None, "--trips", help="TNTP OD matrix for the signal splits "
                                       "(default: Sioux Falls)."),
@@ -26,16 +29,20 @@ def build_network_cmd(
 ) -> None:
     """Build the SUMO network (netconvert) with split-phase fixed-time signals."""
     from taopdp.instance import load_instance
+    from taopdp.library import resolve
+    from taopdp.output_paths import check_folder
     from taopdp.simulation.network import build_network
 
-    net = build_network(load_instance(instance), output, od_file=trips, speed=speed, reuse=False)
+    check_folder(output, "--output")
+    inst = load_instance(resolve(instance))
+    net = build_network(inst, output, od_file=trips, speed=speed, reuse=False)
     typer.echo(f"{net.net_file}  ({len(net.edge_map)} edges, {len(net.manifest['signals'])} signals; "
                f"mapping {net.directory / 'edge_map.json'})")
 
 
 @app.command("run")
 def run_cmd(
-    instance: Path = typer.Argument(..., help="Instance JSON file."),
+    instance: str = typer.Argument(..., help=INSTANCE_HELP),
     hours: float = typer.Option(..., "--hours", help="Recorded hours (after the warm-up)."),
     demand: str = typer.Option("static", "--demand", help="static | daily"),
     seed: int = typer.Option(1, "--seed"),
@@ -60,8 +67,14 @@ def run_cmd(
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+    from taopdp.library import resolve
+    from taopdp.output_paths import check_file, check_folder
     from taopdp.simulation.runner import JamWarning, RunConfig, run_simulation
 
+    check_file(output, "--output")
+    default_work = output.with_name(output.name.removesuffix(".npz") + ".work")
+    check_folder(workdir if workdir is not None else default_work, "--workdir")
+    instance = str(resolve(instance))
     cfg = RunConfig(instance=str(instance), hours=hours, demand=demand, seed=seed, output=str(output),
                     scale=scale, warmup_hours=warmup_hours, dua_iterations=dua_iterations,
                     dua_window_hours=dua_window_hours, checkpoint_hours=checkpoint_hours,
@@ -95,30 +108,32 @@ def run_cmd(
 
 @app.command("info")
 def info_cmd(dataset: Path = typer.Argument(..., help="Ground-truth dataset (.npz)."),
-             instance: Path | None = typer.Option(None, "--instance",
-                                                  help="Check edges against this instance.")) -> None:
+             instance: str | None = typer.Option(None, "--instance",
+                                                  help="Check edges against this instance (file or "
+                                                  "shipped name).")) -> None:
     """Print a dataset's provenance and headline numbers (JSON)."""
-    import json
-
     from taopdp.instance import load_instance
+    from taopdp.library import resolve
     from taopdp.simulation.dataset import load_ground_truth, summary
+    from taopdp.strict_json import dumps
 
-    gt = load_ground_truth(dataset, load_instance(instance) if instance else None)
-    typer.echo(json.dumps(summary(gt), indent=1))
+    gt = load_ground_truth(dataset, load_instance(resolve(instance)) if instance else None)
+    typer.echo(dumps(summary(gt), indent=1))
 
 
 @app.command("provenance")
 def provenance_cmd(datasets: list[Path] = typer.Argument(..., help="Datasets (.npz)."),
-                   output: Path = typer.Option(..., "--output", "-o", help="JSON file to write.")) -> None:
+                   output: Path = typer.Option(..., "--output", "-o", help="JSON file to write "
+                                               "('-': standard output).")) -> None:
     """Write the provenance file of shipped datasets (command, seed, versions, wall time, stats)."""
-    import json
-
-    from taopdp.instance import atomic_write_text
+    from taopdp.output_paths import STDOUT, check_file, write_text
     from taopdp.simulation.dataset import load_ground_truth, summary
+    from taopdp.strict_json import dumps
 
+    check_file(output, "--output", stdout=True)
     entries = {p.name: summary(load_ground_truth(p)) for p in sorted(datasets)}
-    atomic_write_text(output, json.dumps(entries, indent=1) + "\n")
-    typer.echo(f"{output}: {len(entries)} datasets")
+    write_text(output, dumps(entries, indent=1) + "\n")
+    typer.echo(f"{output}: {len(entries)} datasets", err=str(output) == STDOUT)
 
 
 def main() -> None:

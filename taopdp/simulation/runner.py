@@ -156,7 +156,9 @@ class Prepared:
 
 def prepare(config: RunConfig, *, report: Callable[[str], None] = log.info) -> Prepared:
     """Build the network, the demand and the route mix (cached in the work directory)."""
-    instance = load_instance(config.instance)
+    from taopdp.library import resolve
+
+    instance = load_instance(resolve(config.instance))
     work = config.work_dir
     work.mkdir(parents=True, exist_ok=True)
     sumo_net = build_network(instance, work / "net", od_file=config.od_file, speed=config.speed)
@@ -301,7 +303,7 @@ def _segments(config: RunConfig) -> list[tuple[float, float]]:
 def diagnose(records: list[dict], hourly_trips: float, *, static: bool = True) -> list[str]:
     """Warnings about jams from the 10-minute run records (the growth check only under static
     demand, where the number of running vehicles should be stationary)."""
-    warnings = []
+    warnings: list[str] = []
     if not records:
         return warnings
     teleports = records[-1]["teleports"]
@@ -338,12 +340,14 @@ def _saved_state(store: Checkpoint, work: Path, resume: bool, report: Callable[[
         store.discard()
         for f in list(work.glob("edgedata_*.xml")) + list(work.glob("state_*.xml.gz")):
             f.unlink()
-    state = {"segments": [], "records": [], "wall_time_s": 0.0}
+    segments: list[dict] = []
+    records: list[dict] = []
+    wall_time_s = 0.0
     for line in lines:
-        state["segments"].append(line["segment"])
-        state["records"].extend(line["records"])
-        state["wall_time_s"] = round(state["wall_time_s"] + line["segment"]["wall_time_s"], 2)
-    return state
+        segments.append(line["segment"])
+        records.extend(line["records"])
+        wall_time_s = round(wall_time_s + line["segment"]["wall_time_s"], 2)
+    return {"segments": segments, "records": records, "wall_time_s": wall_time_s}
 
 
 def run_simulation(config: RunConfig, *, resume: bool = False,

@@ -29,7 +29,7 @@ def _app():
 def test_experiment_cli_writes_tables_and_figures(tmp_path):
     out = tmp_path / "out"
     args = ["experiment", "--instance", str(SIOUX_GV), "--dataset", "synthetic:3:40", "--scenarios", "2",
-            "--spacing", "30", "--flights", "1", "--policies", "ours,noinfo", "--coverages", "0,100",
+            "--spacing-min", "30", "--flights", "1", "--policies", "ours,noinfo", "--coverages", "0,100",
             "--serial", "-o", str(out)]
     res = CliRunner().invoke(_app(), args)
     assert res.exit_code == 0, res.output
