@@ -21,9 +21,10 @@ def run_blocks(doc: Path, monkeypatch) -> types.ModuleType:
     """Execute every block of ``doc`` in one module namespace, from the repository root."""
     from taopdp.backends import BACKENDS, get_backend
     from taopdp.formulations import FORMULATIONS
+    from taopdp.monitoring.policies import POLICIES
 
     monkeypatch.chdir(ROOT)
-    saved = (dict(BACKENDS), dict(FORMULATIONS))
+    saved = (dict(BACKENDS), dict(FORMULATIONS), dict(POLICIES))
     module = types.ModuleType(f"taopdp_docs_{doc.stem.replace('-', '_')}")
     monkeypatch.setitem(sys.modules, module.__name__, module)
     blocks = python_blocks(doc)
@@ -36,6 +37,8 @@ def run_blocks(doc: Path, monkeypatch) -> types.ModuleType:
         BACKENDS.update(saved[0])
         FORMULATIONS.clear()
         FORMULATIONS.update(saved[1])
+        POLICIES.clear()
+        POLICIES.update(saved[2])
         get_backend.cache_clear()
     return module
 

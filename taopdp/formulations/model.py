@@ -8,8 +8,11 @@ it, never the formulation's name or class. Variants are new declarations
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TypeVar
 
 from taopdp.formulations.terms import Term
+
+T = TypeVar("T", bound=Term)
 
 
 @dataclass(frozen=True)
@@ -76,7 +79,7 @@ class Declaration:
             if not isinstance(t, Term):
                 raise TypeError(f"objective terms must be Term instances, got {t!r}")
 
-    def terms_of(self, kind: type[Term]) -> tuple[Term, ...]:
+    def terms_of(self, kind: type[T]) -> tuple[T, ...]:
         """The objective terms of type ``kind``."""
         return tuple(t for t in self.objective if isinstance(t, kind))
 
