@@ -1,7 +1,9 @@
-"""Graph algorithms shared by builders and backends."""
+"""Graph algorithms shared by importers and backends: shortest travel times and lengths."""
 
 from __future__ import annotations
 
+import heapq
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -38,3 +40,25 @@ def shortest_lengths(net: RoadNetwork, sources: Sequence[int] | np.ndarray | Non
 
     ids, g = _csgraph(net)
     return ids, dijkstra(g, directed=True, indices=sources)
+
+
+def shortest_times(net: RoadNetwork, speed: float, source: int, reverse: bool = False) -> dict[int, float]:
+    """Dijkstra: shortest flight time (length / speed) from ``source``, or to it when ``reverse``.
+
+    Vertices that cannot be reached are absent from the result.
+    """
+    dist = {source: 0.0}
+    heap = [(0.0, source)]
+    nbrs = net.in_edges if reverse else net.out_edges
+    while heap:
+        d, v = heapq.heappop(heap)
+        if d > dist[v]:
+            continue
+        for k in nbrs[v]:
+            e = net.edges[k]
+            u = e.tail if reverse else e.head
+            nd = d + e.length / speed
+            if nd < dist.get(u, math.inf):
+                dist[u] = nd
+                heapq.heappush(heap, (nd, u))
+    return dist

@@ -1,13 +1,13 @@
 """Problem data every backend receives: the instance, the declaration and per-UAV bounds.
 
 Built once per solve by :meth:`taopdp.backends.base.Backend.solve` and handed to the backend
-(as PyVRP's ``ProblemData``), so that shortest times, reachability within the budget and the pair
-values are computed in one place. Everything here is frozen.
+(as PyVRP's ``ProblemData``), so that shortest times (:func:`taopdp.graph.shortest_times`),
+reachability within the budget and the pair values are computed in one place. Everything here is
+frozen.
 """
 
 from __future__ import annotations
 
-import heapq
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -15,6 +15,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 from taopdp.formulations.base import BUDGET_TOL
+from taopdp.graph import shortest_times
 
 if TYPE_CHECKING:
     from taopdp.formulations.model import Declaration
@@ -24,28 +25,6 @@ if TYPE_CHECKING:
 #: Relative slack on *pruning* tests only: shortest-path sums add times in another order than a
 #: route does, so a bound may exceed the route's own sum by float noise.
 PRUNE_SLACK = 1e-9
-
-
-def shortest_times(net: RoadNetwork, speed: float, source: int, reverse: bool = False) -> dict[int, float]:
-    """Dijkstra: shortest flight time (length / speed) from ``source``, or to it when ``reverse``.
-
-    Vertices that cannot be reached are absent from the result.
-    """
-    dist = {source: 0.0}
-    heap = [(0.0, source)]
-    nbrs = net.in_edges if reverse else net.out_edges
-    while heap:
-        d, v = heapq.heappop(heap)
-        if d > dist[v]:
-            continue
-        for k in nbrs[v]:
-            e = net.edges[k]
-            u = e.tail if reverse else e.head
-            nd = d + e.length / speed
-            if nd < dist.get(u, math.inf):
-                dist[u] = nd
-                heapq.heappush(heap, (nd, u))
-    return dist
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 from typing import TYPE_CHECKING
 
-from taopdp.backends.problem import shortest_times
+from taopdp.graph import shortest_times
 from taopdp.plan import Plan, Route
 
 if TYPE_CHECKING:
