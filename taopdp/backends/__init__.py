@@ -20,6 +20,7 @@ BACKENDS: dict[str, str] = {
     "enum": "taopdp.backends.enumeration:EnumBackend",
     "greedy": "taopdp.backends.heuristic:GreedyBackend",
     "bnp": "taopdp.backends.bnp:BnpBackend",
+    "alns": "taopdp.backends.alns:AlnsBackend",
 }
 
 

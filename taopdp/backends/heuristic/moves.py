@@ -81,9 +81,15 @@ class SegmentReplacement:
         Most search-tree nodes per replacement-path search.
     """
 
+    #: most edges of a replaced segment when :attr:`step` lets chain vertices count for nothing
+    MAX_EDGES = 30
+
     def __init__(self, objective, dfs_cap: int) -> None:
         self.objective, self.dfs_cap = objective, dfs_cap
         self.M, self.span = 1, 1
+        #: per vertex, how much it counts towards ``M`` and ``span`` (``None``: 1 each); 0 for the
+        #: inner vertices of road chains lets one move replace a whole chain
+        self.step: list[int] | None = None
 
     def segments(self, state: RouteState, k: int):
         """``(p, q)`` of every segment of route ``k`` tried."""
@@ -93,9 +99,18 @@ class SegmentReplacement:
         if n == 1:
             yield 0, 0
             return
+        step = self.step
         for p in range(n - 1):
-            for q in range(p + 1, min(n - 1, p + self.span) + 1):
+            if step is None:
+                for q in range(p + 1, min(n - 1, p + self.span) + 1):
+                    yield p, q
+                continue
+            w = 0
+            for q in range(p + 1, min(n - 1, p + self.MAX_EDGES) + 1):
                 yield p, q
+                w += step[r[q]]
+                if w >= self.span:
+                    break
         if u.start == u.end and n - 1 > self.span:
             yield 0, n - 1
 
@@ -148,6 +163,8 @@ class SegmentReplacement:
                 best_key = key
                 best_seg = (key, gain, dl, [su, *path, sv])
 
+        step = self.step
+
         def expand(x: int, e: float, m: int, g: float) -> None:
             budget[0] -= 1
             ent = arc_x[x].get(sv)
@@ -175,7 +192,7 @@ class SegmentReplacement:
                 vc[y] += 1
                 blocked.add(y)
                 path.append(y)
-                expand(y, e2, m + 1, g2)
+                expand(y, e2, m + 1 if step is None else m + step[y], g2)
                 path.pop()
                 blocked.discard(y)
                 vc[y] -= 1

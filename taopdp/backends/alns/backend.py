@@ -1,0 +1,162 @@
+"""Heuristic backend ``alns``: adaptive large neighbourhood search on the heuristic route state.
+
+Start: ``greedy``'s start plan, best-ratio construction and local search
+(:mod:`taopdp.backends.heuristic`). Then, until the time limit or ``patience`` iterations without
+a new best plan: draw a destroy and a repair operator by roulette wheel
+(:class:`~.adaptive.RouletteWheel`), destroy (:mod:`~.operators`), repair the touched routes,
+accept or reject by simulated annealing (:class:`~.adaptive.Annealing`), and credit both
+operators with the segment score of the outcome. A new best plan gets a full local search over all
+routes (2-opt on dense graphs, route exchanges) and is re-evaluated with the declaration's
+``evaluate`` (the source of truth). After ``restart`` iterations without a new best plan the search
+returns to the best plan and reheats.
+
+The objective is the sum of the declaration's terms, priced by the heuristic package's delta
+evaluators (one per term type); no formulation is named. The random generator is
+``random.Random(options.seed)`` and every schedule counts iterations, so the same seed gives the
+same plan unless the time limit cuts the search. No bound, never ``OPTIMAL``.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from typing import TYPE_CHECKING
+
+from taopdp.backends.alns import operators
+from taopdp.backends.alns.adaptive import Annealing, RouletteWheel
+from taopdp.backends.alns.problem import FastProblem
+from taopdp.backends.base import Backend, RawSolution
+from taopdp.backends.heuristic import evaluators
+from taopdp.backends.heuristic.search import Search
+from taopdp.backends.heuristic.start import start_routes
+from taopdp.formulations.base import compose
+from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, VertexPrize
+from taopdp.plan import SolveOptions, TerminationCondition
+
+if TYPE_CHECKING:
+    from taopdp.backends.problem import ProblemData
+    from taopdp.formulations.model import Declaration
+
+#: repair operators: plain, mildly and strongly randomised insertion, all routes at once or one by one
+REPAIRS = tuple(operators.Repair(noise, seq) for seq in (False, True) for noise in (0.0, 0.3, 1.0))
+
+
+def default_time_limit(n_uavs: int) -> float:
+    """Seconds when no time limit is given: 2 s up to 2 UAVs, +0.375 s per further UAV (5 s at 10)."""
+    return 2.0 + 0.375 * max(0, n_uavs - 2)
+
+
+class AlnsBackend(Backend):
+    """Adaptive large neighbourhood search; anytime, seeded, no bound.
+
+    Parameters
+    ----------
+    patience
+        Stop after this many iterations without a new best plan (before the time limit).
+    restart
+        Return to the best plan after this many iterations without a new best plan.
+    annealing
+        Start temperature (fraction of the best value) and cooling per iteration.
+    """
+
+    name = "alns"
+    summary = "adaptive large neighbourhood search (road-graph destroy/repair, annealing); no bound"
+    terms = frozenset({PairProfit, RepeatedPairProfit, VertexPrize})
+    exact = False
+    honours = frozenset({"time_limit", "seed"})
+
+    def __init__(self, patience: int = 1500, restart: int = 150, start: float = 0.02,
+                 cooling: float = 0.99, max_interior: int | None = None, max_span: int | None = None) -> None:
+        self.patience, self.restart = patience, restart
+        self.start, self.cooling = start, cooling
+        self.max_interior, self.max_span = max_interior, max_span
+
+    def version(self) -> str:
+        return "1"
+
+    def settings(self) -> dict:
+        return {"patience": self.patience, "restart": self.restart, "start": self.start,
+                "cooling": self.cooling, "max_interior": self.max_interior, "max_span": self.max_span}
+
+    def unsupported(self, declaration: Declaration) -> str | None:
+        return super().unsupported(declaration) or evaluators.unsupported(declaration)
+
+    def _solve(self, data: ProblemData, options: SolveOptions) -> RawSolution:
+        t0 = time.perf_counter()
+        limit = options.time_limit if options.time_limit is not None else default_time_limit(len(data.uavs))
+        deadline = t0 + limit
+        problem = FastProblem(data)
+        search = Search(problem, evaluators.compile_objective(data.declaration, problem),
+                        max_interior=self.max_interior, max_span=self.max_span)
+        if search.dense is None:
+            search.segments.step = problem.chain_step
+        unreachable = problem.unreachable_uavs()
+        if unreachable:
+            msg = "; ".join(f"UAV {u!r}: shortest path {d:.1f} m > budget {b:.1f} m" if math.isfinite(d)
+                            else f"UAV {u!r}: end vertex unreachable" for u, d, b in unreachable)
+            return RawSolution(TerminationCondition.INFEASIBLE, message=f"infeasible: {msg}")
+        routes = start_routes(problem)
+        if routes is None:
+            return RawSolution(TerminationCondition.COMPLETED,
+                               message="no feasible start plan found (infeasibility not proven)")
+        decl = data.declaration
+        declared = compose("declared", *decl.objective, sharing=decl.sharing, routes=decl.routes)
+        search.state.set_routes(routes)
+        ok = search.improve(True, deadline) and search.improve(False, deadline)
+        best_plan, best_routes = search.plan(), search.state.copy_routes()
+        best = declared.evaluate(data.instance, best_plan)
+        log = [f"start {best:.6f} after {time.perf_counter() - t0:.3f} s"]
+        found_at = time.perf_counter() - t0
+        rng = random.Random(options.seed)
+        destroy = operators.DENSE_DESTROY if search.dense is not None else operators.ROAD_DESTROY
+        repair = REPAIRS
+        dwheel, rwheel = RouletteWheel(len(destroy)), RouletteWheel(len(repair))
+        anneal = Annealing(self.start, self.cooling)
+        anneal.reheat(best)
+        eps, state = problem.eps, search.state
+        cur = search.value()
+        it = stale = 0
+        while ok and stale < self.patience:
+            if time.perf_counter() > deadline:
+                ok = False
+                break
+            it += 1
+            stale += 1
+            d, r = dwheel.pick(rng), rwheel.pick(rng)
+            saved = state.copy_routes()
+            touched = destroy[d](search, rng)
+            if touched is None:
+                dwheel.reward(d, "rejected")
+                continue
+            ok = repair[r](search, touched, rng, deadline)
+            val = search.value()
+            outcome = "rejected"
+            if val > best + eps:
+                ok = ok and search.improve(False, deadline)
+                val = search.value()
+                plan = search.plan()
+                true = declared.evaluate(data.instance, plan)
+                if true > best + eps:
+                    best, best_plan, best_routes, stale = true, plan, state.copy_routes(), 0
+                    found_at = time.perf_counter() - t0
+                    log.append(f"iteration {it}: {best:.6f} after {found_at:.3f} s")
+                    outcome = "best"
+            if anneal(val, cur, rng):
+                if outcome == "rejected":
+                    outcome = "better" if val > cur + eps else "accepted"
+                cur = val
+            else:
+                state.set_routes(saved)
+            dwheel.reward(d, outcome)
+            rwheel.reward(r, outcome)
+            if stale and stale % self.restart == 0:
+                state.set_routes(best_routes)
+                cur = search.value()
+                anneal.reheat(best)
+        log.append(f"{it} iterations; best {best:.6f} found after {found_at:.3f} s; "
+                   f"destroy weights {[round(w, 2) for w in dwheel.weights]}, "
+                   f"repair weights {[round(w, 2) for w in rwheel.weights]}")
+        term = TerminationCondition.TIME_LIMIT if not ok else TerminationCondition.COMPLETED
+        return RawSolution(term, plan=best_plan, solver_objective=best, log="\n".join(log),
+                           info={"iterations": it, "time_to_best": found_at})
