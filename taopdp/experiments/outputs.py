@@ -31,13 +31,20 @@ class OutputGuardError(TaopdpError):
 
 def settings_dict(spec: GridSpec | dict[str, Any]) -> dict[str, Any]:
     """What decides a grid's results, independent of where it runs: the scenario starts, flights,
-    policies (and their parameters), coverages, seeds, backends, and the instance and dataset by
-    file name. Name, description and the paper's reference table do not count."""
+    policies (and their parameters), coverages, seeds, backends, and the instance, dataset and
+    curve files by file name (their content enters the run cache's keys, and
+    :func:`guard_results` compares the results). Name, description and the paper's reference
+    table do not count."""
     d = _spec_dict(spec) if isinstance(spec, GridSpec) else dict(spec)
 
     def base(x: Any) -> str:
         x = str(x)
         return x if x.startswith("synthetic") else Path(x).name
+
+    def files_by_name(v: Any) -> Any:  # a curve file named in a policy parameter: by name, not by path
+        if isinstance(v, dict):
+            return {k: files_by_name(x) for k, x in v.items()}
+        return Path(v).name if isinstance(v, str) and "/" in v else v
 
     return {
         "instance": base(d["instance"]),
@@ -45,7 +52,7 @@ def settings_dict(spec: GridSpec | dict[str, Any]) -> dict[str, Any]:
         "scenarios": [round(float(s["start_s"]), 6) for s in d["scenarios"]],
         "flights": int(d["flights"]),
         "policies": list(d["policies"]),
-        "policy_params": d.get("policy_params") or {},
+        "policy_params": files_by_name(d.get("policy_params") or {}),
         "coverages": [round(float(c), 9) for c in d["coverages"]],
         "seeds": [int(x) for x in d["seeds"]],
         "backends": list(d["backends"]),
