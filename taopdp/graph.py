@@ -62,3 +62,29 @@ def shortest_times(net: RoadNetwork, speed: float, source: int, reverse: bool = 
                 dist[u] = nd
                 heapq.heappush(heap, (nd, u))
     return dist
+
+
+def all_pairs_lengths(adjacency: Sequence[Sequence[tuple]]) -> list[list[float]]:
+    """Shortest lengths between all vertex pairs of a compact graph (one Dijkstra per vertex).
+
+    ``adjacency[a]`` lists the edges out of vertex ``a`` as tuples starting ``(b, length, ...)``;
+    the result is ``dist[a][b]`` (``inf`` when ``b`` cannot be reached). Sums are taken edge by
+    edge from the source, as :func:`shortest_times` does.
+    """
+    n = len(adjacency)
+    out = []
+    for s in range(n):
+        d = [math.inf] * n
+        d[s] = 0.0
+        heap = [(0.0, s)]
+        while heap:
+            dx, x = heapq.heappop(heap)
+            if dx > d[x]:
+                continue
+            for edge in adjacency[x]:
+                y, nd = edge[0], dx + edge[1]
+                if nd < d[y]:
+                    d[y] = nd
+                    heapq.heappush(heap, (nd, y))
+        out.append(d)
+    return out

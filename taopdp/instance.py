@@ -125,11 +125,19 @@ class Instance:
 
     @cached_property
     def content_hash(self) -> str:
-        """SHA-256 of the instance's canonical JSON (sorted keys): what a result was solved on."""
+        """SHA-256 of everything that defines the problem (not the name or description): what a
+        result was solved on. Floats enter by ``repr``, which round-trips exactly."""
         import hashlib
 
-        text = json.dumps(instance_to_dict(self), sort_keys=True, separators=(",", ":"))
-        return "sha256:" + hashlib.sha256(text.encode()).hexdigest()
+        net = self.network
+        content = (
+            net.crs, tuple((n.id, n.x, n.y) for n in net.nodes),
+            tuple((e.id, e.tail, e.head, e.length) for e in net.edges),
+            tuple((u.id, u.start, u.end, u.speed, u.budget) for u in self.uavs),
+            self.weights, self.decay, tuple(sorted(self.prizes.items())),
+            tuple((g.uav, g.cycle, g.period, g.offset) for g in self.gv_schedules),
+        )
+        return "sha256:" + hashlib.sha256(repr(content).encode()).hexdigest()
 
     @cached_property
     def depots(self) -> frozenset[int]:

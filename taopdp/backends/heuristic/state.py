@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 from typing import TYPE_CHECKING
 
-from taopdp.graph import shortest_times
+from taopdp.graph import all_pairs_lengths
 from taopdp.plan import Plan, Route
 
 if TYPE_CHECKING:
@@ -91,12 +91,7 @@ class Problem:
 
     def all_pairs(self) -> list[list[float]]:
         """``dist[x][y]``: shortest length from ``x`` to ``y`` (one Dijkstra per vertex)."""
-        net = self.instance.network
-        dist = []
-        for v in self.ids:
-            d = shortest_times(net, 1.0, v)
-            dist.append([d.get(y, INF) for y in self.ids])
-        return dist
+        return all_pairs_lengths(self.succ)
 
     def unreachable_uavs(self) -> list[tuple[str, float, float]]:
         """``(uav, shortest length, budget in metres)`` of every UAV that cannot reach its end."""
