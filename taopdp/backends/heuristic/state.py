@@ -3,7 +3,7 @@
 :class:`Problem` is built once per solve from :class:`~taopdp.backends.problem.ProblemData`:
 vertices renumbered ``0 .. n − 1`` (network order), undirected pairs numbered as
 ``ProblemData.pair_index``, edge lengths in metres and the all-pairs shortest *lengths*
-(:func:`~taopdp.backends.problem.shortest_times` at speed 1, so a time is a length). The search
+(:func:`taopdp.graph.all_pairs_lengths`, so a time is a length over the speed). The search
 measures budgets in metres, ``T_k · speed_k · (1 + BUDGET_EPS)`` (eq. 8 with a slack far inside
 the verifier's ``BUDGET_TOL``). :class:`RouteState` holds one vertex list per UAV with the counters
 every move and evaluator reads: traversals per pair (eq. 5 / eq. 20), routes per vertex, cumulative
