@@ -79,6 +79,7 @@ def solve(
                                                 help="write the result JSON here ('-': standard output)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the result JSON on standard output "
                                                           "(the human summary goes to standard error)")] = False,
+    plot: Annotated[Path | None, typer.Option(help="draw the plan on the road map into this PNG")] = None,
     verbose: Annotated[bool, typer.Option(help="stream the solver log")] = False,
 ) -> None:
     """Solve one flight of INSTANCE and print the plan (objective re-evaluated, plan verified)."""
@@ -90,16 +91,25 @@ def solve(
         raise CliError(f"--export-model: file must end in .lp or .mps, got {str(export_model)!r}")
     check_file(output, "--output", stdout=True)
     check_file(export_model, "--export-model")
+    check_file(plot, "--plot")
+    if plot is not None and plot.suffix.lower() != ".png":
+        raise CliError(f"--plot: file must end in .png, got {str(plot)!r}")
     machine = as_json or str(output) == STDOUT
     show = Console(stderr=True, soft_wrap=True) if machine else console
     _note_ignored(show, backend, time_limit=time_limit, gap=gap, threads=threads, seed=seed,
                   model_variant=model_variant, verbose=verbose)
-    result, verdict = solve_instance(resolve(instance), formulation=formulation, backend=backend,
-                                     time_limit=time_limit, gap=gap, threads=threads, seed=seed,
-                                     beta=beta, decay=decay, model_variant=model_variant,
-                                     export_model=str(export_model) if export_model else None,
-                                     verbose=verbose)
+    with _solving(show, backend, verbose):
+        result, verdict = solve_instance(resolve(instance), formulation=formulation, backend=backend,
+                                         time_limit=time_limit, gap=gap, threads=threads, seed=seed,
+                                         beta=beta, decay=decay, model_variant=model_variant,
+                                         export_model=str(export_model) if export_model else None,
+                                         verbose=verbose)
     _print_result(result, verdict, show)
+    if plot is not None and result.plan is not None:
+        from taopdp.analysis.plan_figure import plot_plan
+        from taopdp.reading import read_instance
+
+        show.print(f"plan drawn in {plot_plan(read_instance(resolve(instance), decay=decay), result, plot)}")
     if as_json and str(output) != STDOUT:
         write_text(STDOUT, result.to_json() + "\n")
     if output is not None:
@@ -110,6 +120,21 @@ def solve(
         raise typer.Exit(EXIT_NO_PLAN)
     if not verdict.ok:
         raise typer.Exit(EXIT_VIOLATION)
+
+
+def _solving(show: Console, backend: str, verbose: bool):
+    """A spinner with the elapsed time while a solve runs (terminals only; none with --verbose,
+    whose log is the progress)."""
+    from contextlib import nullcontext
+
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    if verbose or not show.is_terminal:
+        return nullcontext()
+    progress = Progress(SpinnerColumn(), TextColumn(f"solving with {backend} (Ctrl-C stops)"),
+                        TimeElapsedColumn(), console=show, transient=True)
+    progress.add_task("solve", total=None)
+    return progress
 
 
 def _note_ignored(show: Console, backend: str, **options) -> None:
@@ -287,8 +312,12 @@ def import_tntp(
     check_file(output, "--output", stdout=True)
     overrides = {k: v for k, v in (("crs", crs), ("coord_unit", coord_unit), ("length_unit", length_unit))
                  if v is not None}
+    notes: list[str] = []
     inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=n_uavs, reach=reach, speed=speed, budget=budget,
-                                  decay=decay, weight=weight, lengths=lengths, name=name, **overrides)
+                                  decay=decay, weight=weight, lengths=lengths, name=name, notes=notes,
+                                  **overrides)
+    for note in notes:
+        Console(stderr=True, soft_wrap=True).print(f"note: {note}", markup=False, highlight=False)
     write_text(output, dumps(instance_to_dict(inst), indent=1) + "\n")
     lens = [e.length for e in inst.network.edges]
     show = Console(stderr=True, soft_wrap=True) if str(output) == STDOUT else console

@@ -46,6 +46,7 @@ FILE_OUTPUTS = {
     "simulate run -o": (["simulate", "run", "no-such-instance", "--hours", "1", "-o", "{}"], "--output"),
     "simulate provenance -o": (["simulate", "provenance", MISSING, "-o", "{}"], "--output"),
     "solve -o": (["solve", "no-such-instance", "-o", "{}"], "--output"),
+    "solve --plot": (["solve", "no-such-instance", "--plot", "{}"], "--plot"),
 }
 FOLDER_OUTPUTS = {
     "mfd -o": (["mfd", "--dataset", MISSING, "-o", "{}"], "--output"),

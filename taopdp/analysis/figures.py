@@ -37,8 +37,19 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def plot_bar(piv: pd.DataFrame, path: Path, paper: pd.DataFrame | None = None, title: str = "") -> Path:
-    """Grouped bars: mean MAE per coverage condition and policy; paper values as black ticks."""
+def ci95(table: pd.DataFrame, value: str = "mae") -> pd.DataFrame:
+    """Half-width of the 95 % confidence interval of the mean of ``value`` (normal approximation,
+    1.96 · sd / √n over the runs of a cell), laid out like :func:`taopdp.analysis.tables.mae_table`;
+    0 for a cell of one run."""
+    g = table.groupby(["coverage_pct", "policy"])[value]
+    half = (1.96 * g.std(ddof=1) / np.sqrt(g.count())).fillna(0.0)
+    return half.unstack("policy").sort_index()
+
+
+def plot_bar(piv: pd.DataFrame, path: Path, paper: pd.DataFrame | None = None, title: str = "",
+             err: pd.DataFrame | None = None) -> Path:
+    """Grouped bars: mean MAE per coverage condition and policy; paper values as black ticks;
+    ``err`` (same layout, e.g. :func:`ci95`) as error bars."""
     plt = _plt()
     pols = list(piv.columns)
     x = np.arange(len(piv.index))
@@ -46,7 +57,9 @@ def plot_bar(piv: pd.DataFrame, path: Path, paper: pd.DataFrame | None = None, t
     fig, ax = plt.subplots(figsize=(1.6 + 1.6 * len(x), 4.2))
     for k, p in enumerate(pols):
         xs = x - 0.4 + width * (k + 0.5)
-        bars = ax.bar(xs, piv[p].to_numpy(), width, label=label(p), color=_color(p, k))
+        yerr = err[p].reindex(piv.index).to_numpy() if err is not None and p in err.columns else None
+        bars = ax.bar(xs, piv[p].to_numpy(), width, label=label(p), color=_color(p, k), yerr=yerr,
+                      error_kw={"elinewidth": 0.8, "capsize": 2, "ecolor": "0.2"})
         ax.bar_label(bars, fmt="%.2f", fontsize=7, padding=1)
         if paper is not None and p in paper.columns:
             ref = paper[p].reindex(piv.index).to_numpy()
@@ -54,8 +67,11 @@ def plot_bar(piv: pd.DataFrame, path: Path, paper: pd.DataFrame | None = None, t
                        label="paper" if k == 0 else None)
     ax.set_xticks(x, [coverage_label(c) for c in piv.index])
     ax.set_ylabel("average MAE (vehicles / 10 min)")
-    ax.set_title(title or "Average MAE per model and historical coverage")
-    top = np.nanmax(piv.to_numpy()) if piv.size else 1.0
+    ax.set_title((title or "Average MAE per model and historical coverage")
+                 + ("\n(error bars: 95 % confidence interval of the mean over the runs)" if err is not None else ""),
+                 fontsize=10)
+    top = np.nanmax((piv + (err.reindex_like(piv).fillna(0) if err is not None else 0)).to_numpy()) if piv.size \
+        else 1.0
     if paper is not None and paper.size:
         top = max(top, float(np.nanmax(paper.to_numpy())))
     ax.set_ylim(0, 1.12 * top)
@@ -116,19 +132,24 @@ def plot_edges(edge_df: pd.DataFrame, path: Path, title: str = "") -> Path:
 
 def plot_iterations(flight_df: pd.DataFrame, path: Path, coverage_pct: float = 0.0, title: str = "") -> Path:
     """Network MAE per flight (iteration), mean over scenarios; ``flight_df``: policy, coverage_pct,
-    flight, mae."""
+    flight, mae, and optionally ``mae_sd`` (standard deviation over the runs, drawn as a band)."""
     plt = _plt()
     sub = flight_df[flight_df["coverage_pct"] == coverage_pct]
     fig, ax = plt.subplots(figsize=(7, 3.8))
+    band = "mae_sd" in sub.columns and bool(sub["mae_sd"].fillna(0).gt(0).any())
     for k, p in enumerate(order_policies(sub["policy"])):
         s = sub[sub["policy"] == p]
         ax.plot(s["flight"] + 1, s["mae"], "o-", ms=3, label=label(p), color=_color(p, k))
+        if band:
+            sd = s["mae_sd"].fillna(0).to_numpy()
+            ax.fill_between(s["flight"] + 1, s["mae"] - sd, s["mae"] + sd, color=_color(p, k), alpha=0.12, lw=0)
     from matplotlib.ticker import MaxNLocator
 
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("flight (iteration)")
     ax.set_ylabel("network MAE (vehicles / 10 min)")
-    ax.set_title(title or f"Network MAE per flight, {coverage_label(coverage_pct)}")
+    ax.set_title((title or f"Network MAE per flight, {coverage_label(coverage_pct)}")
+                 + (" (band: ± 1 sd over the runs)" if band else ""), fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return _save(fig, path)

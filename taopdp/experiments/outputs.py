@@ -151,6 +151,20 @@ def flight_table(result: GridResult) -> pd.DataFrame:
     return out.sort_values(["policy", "coverage_pct", "flight"], kind="stable").reset_index(drop=True)
 
 
+def flight_spread(result: GridResult, flights: pd.DataFrame) -> pd.DataFrame:
+    """:func:`flight_table` with ``mae_sd``: the standard deviation of each flight's MAE over the
+    runs of a policy and coverage (the spread band of the iteration figure)."""
+    if not result.rows or flights.empty:
+        return flights.assign(mae_sd=np.nan)
+    t = result.table()
+    df = pd.DataFrame(rows_arrays(result)["mae_flight"])
+    df["policy"], df["coverage_pct"] = t["policy"].to_numpy(), t["coverage_pct"].to_numpy()
+    sd = df.groupby(["policy", "coverage_pct"], sort=False).std(ddof=1).reset_index().melt(
+        id_vars=["policy", "coverage_pct"], var_name="flight", value_name="mae_sd")
+    sd["flight"] = sd["flight"].astype(int)
+    return flights.merge(sd, on=["policy", "coverage_pct", "flight"], how="left")
+
+
 def _csv(df: pd.DataFrame) -> str:
     buf = io.StringIO()
     df.to_csv(buf, index=False)
@@ -220,11 +234,12 @@ def write_grid_outputs(result: GridResult, outdir: str | Path, spec: GridSpec | 
     }
     text("grid.json", "grid_json", dumps(meta, indent=1, default=str) + "\n")
     if figures_too and not table.empty:
-        paths["bar_png"] = figures.plot_bar(piv, out / "mae-bar.png", paper)
+        paths["bar_png"] = figures.plot_bar(piv, out / "mae-bar.png", paper, err=figures.ci95(table))
         paths["scenario_png"] = figures.plot_scenarios(table, out / "mae-scenario.png")
         paths["edge_png"] = figures.plot_edges(edges, out / "mae-edge.png")
         cov0 = float(np.min(table["coverage_pct"]))
-        paths["iteration_png"] = figures.plot_iterations(flights, out / "mae-iteration.png", cov0)
+        paths["iteration_png"] = figures.plot_iterations(flight_spread(result, flights), out / "mae-iteration.png",
+                                                         cov0)
     return paths
 
 
