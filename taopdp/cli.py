@@ -25,7 +25,9 @@ app = typer.Typer(
          "Exit codes: 0 done (a plan was found: optimal or feasible); 1 a plan or result breaks the "
          "rules (verifier) or a flight/run of `run`/`experiment` failed; 2 bad input (file, field or "
          "option named in one line); 3 no plan (proven infeasible, refused, or a limit reached before "
-         "any plan); 130 interrupted (Ctrl-C; nothing half-written, checkpoints stay valid).")
+         "any plan); 130 interrupted (Ctrl-C; nothing half-written, checkpoints stay valid).\n\n"
+         "Times are in seconds unless the option's name gives the unit (--start-min, --hours). Output "
+         "paths are checked before any work; '-' is standard output where one file is written.")
 #: Human output; not wrapped at 80 columns when piped (tables keep their rows on one line).
 console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 10_000)
 
