@@ -10,7 +10,7 @@ from typing import Any
 
 from taopdp.errors import InstanceError
 from taopdp.importers.endpoints import far_apart_pair, parse_uavs
-from taopdp.importers.tntp_folder import find_tntp_files
+from taopdp.importers.tntp_folder import check_units, find_tntp_files
 from taopdp.importers.tntp_network import drop_zone_connectors, network_from_tntp
 from taopdp.instance import UAV, Instance
 from taopdp.paper import PAPER_BUDGET, PAPER_DECAY, PAPER_SPEED
@@ -43,7 +43,9 @@ def instance_from_tntp(net_file: str | os.PathLike[str], node_file: str | os.Pat
     uavs
         ``"auto"``: ``n_uavs`` UAVs between two vertices ``s``, ``e`` picked by
         :func:`~taopdp.importers.far_apart_pair` within ``reach · speed · budget`` metres — odd
-        UAVs fly ``s -> e``, even ones ``e -> s`` (the paper's Sioux Falls pattern); or
+        UAVs fly ``s -> e``, even ones ``e -> s`` (the paper's Sioux Falls pattern); the pair must
+        admit ``n_uavs`` routes that share no road (eq. 5) and fit the budget (eq. 8), else the
+        next pair in that order is taken, else :class:`InstanceError`; or
         ``"4:22,22:4"``; or a sequence of ``(start, end)`` pairs. UAVs are named ``uav1``,
         ``uav2``, ...
     reach
@@ -81,7 +83,7 @@ def instance_from_tntp(net_file: str | os.PathLike[str], node_file: str | os.Pat
     if isinstance(uavs, str) and uavs.strip().lower() == "auto":
         if n_uavs < 1:
             raise InstanceError("", "n_uavs", f"must be >= 1, got {n_uavs!r}")
-        s, e = far_apart_pair(net, reach * speed * budget)
+        s, e = far_apart_pair(net, reach * speed * budget, n_uavs=n_uavs, flight_range=speed * budget)
         pairs = [(s, e) if k % 2 == 0 else (e, s) for k in range(n_uavs)]
     else:
         pairs = parse_uavs(uavs) if isinstance(uavs, str) else [(int(a), int(b)) for a, b in uavs]
@@ -111,11 +113,19 @@ def instance_from_tntp_dir(folder: str | os.PathLike[str], **options: Any) -> In
 
     ``options`` override the per-network defaults (``crs``, ``coord_unit``, ``length_unit``,
     ``drop_connectors``) and pass the rest through (``uavs``, ``n_uavs``, ``speed``, ``budget``,
-    ``decay``, ``weight``, ``name``, ...). Example, as used for ``instances/anaheim.json``::
+    ``decay``, ``weight``, ``name``, ...). Units of a folder that :data:`KNOWN_TNTP` does not
+    list are cross-checked by :func:`~taopdp.importers.tntp_folder.check_units` (coordinate
+    distances against the length column); pass ``notes=[]`` to receive what was inferred.
+    Example, as used for ``instances/anaheim.json``::
 
         save_instance(instance_from_tntp_dir("data/tntp/Anaheim", name="anaheim"), "instances/anaheim.json")
     """
+    notes = options.pop("notes", None)
     found = find_tntp_files(folder)
+    found, note = check_units(found, crs=options.get("crs"), coord_unit=options.get("coord_unit"),
+                              length_unit=options.get("length_unit"), lengths=options.get("lengths", "coords"))
+    if note and notes is not None:
+        notes.append(note)
     kw: dict[str, Any] = {"crs": found.crs, "coord_unit": found.coord_unit, "length_unit": found.length_unit,
                           "drop_connectors": found.drop_connectors}
     kw.update(options)

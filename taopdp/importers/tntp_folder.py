@@ -120,3 +120,128 @@ def find_tntp_files(folder: str | os.PathLike[str]) -> TntpFiles:
     lonlat = all(-180 <= x <= 180 and -90 <= y <= 90 for x, y in xy)
     return TntpFiles(net, node, "lonlat" if lonlat else "xy", "m", lu, False, "guess",
                      "units guessed from coordinate ranges only; check them")
+
+
+#: Coordinate distance / length column (both in metres) accepted as agreeing: roads are a little
+#: longer than the straight line between their ends (ratio a little below 1), and planar
+#: projections distort a little; a wrong unit is off by 1.6 (km vs mi) or more.
+RATIO_OK = (0.55, 1.4)
+_RATIO_CENTRE = 0.9
+#: Median edge length (m) a road network plausibly has; used only when no unit is known at all.
+PLAUSIBLE_MEDIAN_M = (10.0, 10_000.0)
+
+
+def _ratios(files: TntpFiles) -> tuple[float | None, float, int, float]:
+    """``(lonlat median, xy median, links, median length-column value)`` of coordinate distance /
+    length column over the links with both positive (lonlat: metres per length-column unit; xy:
+    coordinate units per length-column unit); lonlat ``None`` when coordinates are out of range."""
+    import numpy as np
+
+    from taopdp.network import great_circle_m
+    from taopdp.readers.tntp import read_links
+
+    links = read_links(files.net_file)
+    coords = read_nodes(files.node_file)
+    ll, xy, raw = [], [], []
+    in_range = all(-180 <= x <= 180 and -90 <= y <= 90 for x, y in coords.values())
+    for link in links:
+        if link.length <= 0 or link.tail == link.head or link.tail not in coords or link.head not in coords:
+            continue
+        (ax, ay), (bx, by) = coords[link.tail], coords[link.head]
+        d = ((ax - bx) ** 2 + (ay - by) ** 2) ** 0.5
+        if d <= 0:
+            continue
+        xy.append(d / link.length)
+        raw.append(link.length)
+        if in_range:
+            ll.append(great_circle_m(ax, ay, bx, by) / link.length)
+    if not xy:
+        return None, float("nan"), 0, float("nan")
+    return (float(np.median(ll)) if in_range else None), float(np.median(xy)), len(xy), float(np.median(raw))
+
+
+def check_units(files: TntpFiles, *, crs: str | None = None, coord_unit: str | None = None,
+                length_unit: str | None = None, lengths: str = "coords") -> tuple[TntpFiles, str]:
+    """Cross-check the coordinate reading against the length column (issue 9).
+
+    Planar coordinates near the origin pass the lon/lat range test of :func:`find_tntp_files`
+    (Berlin-Friedrichshain's lie in 0-2.4), and a README may name no unit. For the links with a
+    positive length and distinct end points, the median of coordinate distance / length (both in
+    metres) must lie in :data:`RATIO_OK`. When the folder's reading fails the test, readings are
+    tried in this order: the README's length unit (if it names one) with every coordinate
+    reading (``lonlat`` if in range, ``xy`` in m, km, ft, mi), then every length unit too
+    (keeping only readings whose median edge is in :data:`PLAUSIBLE_MEDIAN_M`); the first level
+    with agreeing readings gives the one closest to a ratio of 0.9. ``crs``, ``coord_unit`` and
+    ``length_unit`` given by the caller are kept fixed.
+
+    Returns
+    -------
+    (files, note)
+        ``files`` with the reading to use, and a one-line note saying what was inferred (empty
+        when the folder's reading agrees or the check does not apply: a network of
+        :data:`KNOWN_TNTP`, coordinates the caller fixed with ``lengths="coords"``, a length unit
+        the caller fixed with ``lengths="tntp"``, fewer than 3 comparable links).
+
+    Raises
+    ------
+    InstanceError
+        No reading makes coordinates and length column agree; the message gives the ratios and
+        the options that override the check.
+    """
+    from taopdp.importers.tntp_network import LENGTH_UNITS
+
+    if files.source == "known":
+        return files, ""
+    if lengths == "coords" and crs is not None and (crs == "lonlat" or coord_unit is not None):
+        return files, ""
+    if lengths == "tntp" and length_unit is not None:
+        return files, ""
+    ll, xy, n, raw = _ratios(files)
+    if n < 3:
+        return files, ""
+    cur = (crs or files.crs, coord_unit or files.coord_unit, length_unit or files.length_unit)
+
+    def ratio(reading: tuple[str, str, str]) -> float | None:
+        c, cu, lu = reading
+        if c == "lonlat":
+            return None if ll is None else ll / LENGTH_UNITS[lu]
+        return xy * LENGTH_UNITS[cu] / LENGTH_UNITS[lu]
+
+    def ok(reading) -> bool:
+        r = ratio(reading)
+        return r is not None and RATIO_OK[0] <= r <= RATIO_OK[1]
+
+    def text(reading) -> str:
+        c, cu, lu = reading
+        r = ratio(reading)
+        where = "lon/lat" if c == "lonlat" else f"planar {cu}"
+        return f"coordinates {where}, length column in {lu} (ratio {'n/a' if r is None else f'{r:.3g}'})"
+
+    if ok(cur):
+        return files, ""
+    coord_readings = [(c, cu) for c, cu in ([("lonlat", "m")] + [("xy", u) for u in LENGTH_UNITS])
+                      if (crs is None or c == crs) and (coord_unit is None or c == "lonlat" or cu == coord_unit)]
+    stated = length_unit or _unit_in(_readme_units(files.net_file.parent).get("Distance", ""))
+    levels = []
+    if stated:
+        levels.append([(c, cu, stated) for c, cu in coord_readings])
+    lus = [length_unit] if length_unit else list(LENGTH_UNITS)
+    levels.append([(c, cu, lu) for c, cu in coord_readings for lu in lus
+                   if PLAUSIBLE_MEDIAN_M[0] <= raw * LENGTH_UNITS[lu] <= PLAUSIBLE_MEDIAN_M[1]])
+    import math
+
+    for level in levels:
+        good = [r for r in level if ok(r)]
+        if good:
+            best = min(good, key=lambda r: abs(math.log(ratio(r) / _RATIO_CENTRE)))  # type: ignore[operator]
+            c, cu, lu = best
+            note = (f"units inferred from {n} links by cross-checking coordinate distances against the length "
+                    f"column: {text(best)}; the folder suggested {text(cur)} ({files.source}); override with "
+                    f"--crs, --coord-unit, --length-unit")
+            return files._replace(crs=c, coord_unit=cu, length_unit=lu, source="inferred", note=note), note
+    raise InstanceError(str(files.net_file.parent), "units",
+                        f"coordinate distances and the length column disagree under every reading of the units "
+                        f"(median coordinate distance / length over {n} links should be "
+                        f"{RATIO_OK[0]}-{RATIO_OK[1]}; with {text(cur)}); give them: --crs lonlat, or --crs xy "
+                        f"--coord-unit m|km|ft|mi (lengths from coordinates), or --lengths tntp --length-unit "
+                        f"m|km|ft|mi")

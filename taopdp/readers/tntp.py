@@ -11,6 +11,7 @@ error messages. Each ``read_*`` function reads a file and calls its ``parse_*``.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from collections.abc import Iterator
@@ -62,18 +63,68 @@ def _rows(text: str) -> Iterator[tuple[int, list[str]]]:
             yield no, line.split()
 
 
+def _header_count(meta: dict[str, str], key: str, src: str) -> int | None:
+    """The integer of header line ``<key>``, ``None`` when absent."""
+    if key not in meta:
+        return None
+    try:
+        n = int(float(meta[key]))
+    except ValueError:
+        raise InstanceError(src, f"<{key}>", f"not an integer: {meta[key]!r}") from None
+    if n < 0:
+        raise InstanceError(src, f"<{key}>", f"must be >= 0, got {n}")
+    return n
+
+
 def parse_links(text: str, src: str = "<text>") -> list[TntpLink]:
-    """The links of a ``*_net.tntp`` file's text."""
+    """The links of a ``*_net.tntp`` file's text.
+
+    Refuses a file that was cut short (issue 9): a row with fewer columns than the first row, a
+    row without the ``;`` terminator when the other rows have one, a non-finite or negative
+    number, and a link count that differs from the header's ``<NUMBER OF LINKS>`` (or more
+    distinct nodes than ``<NUMBER OF NODES>``). Each message names the file and the line.
+    """
+    lines = text.splitlines()
+    rows = list(_rows(text))
+    if not rows:
+        raise InstanceError(src, "", "no links found")
+    width = len(rows[0][1])
+    terminated = [";" in lines[no - 1] for no, _ in rows]
+    want_semicolon = terminated[0] or sum(terminated) * 2 > len(rows)
     links = []
-    for no, f in _rows(text):
+    for (no, f), semi in zip(rows, terminated, strict=True):
         if len(f) < 5:
-            raise InstanceError(src, f"line {no}", f"expected at least 5 columns, got {len(f)}")
+            raise InstanceError(src, f"line {no}", f"expected at least 5 columns (tail head capacity length "
+                                                   f"free-flow-time), got {len(f)}: {' '.join(f)!r}"
+                                                   + (" (file truncated?)" if no == rows[-1][0] else ""))
+        if len(f) < width:
+            raise InstanceError(src, f"line {no}", f"row has {len(f)} columns, the first row {width} "
+                                                   f"(file truncated?): {' '.join(f)!r}")
+        if want_semicolon and not semi:
+            raise InstanceError(src, f"line {no}", f"row does not end in ';' like the others (file "
+                                                   f"truncated?): {' '.join(f)!r}")
         try:
-            links.append(TntpLink(int(f[0]), int(f[1]), float(f[2]), float(f[3]), float(f[4])))
+            link = TntpLink(int(f[0]), int(f[1]), float(f[2]), float(f[3]), float(f[4]))
         except ValueError:
             raise InstanceError(src, f"line {no}", f"not a link row: {' '.join(f)!r}") from None
-    if not links:
-        raise InstanceError(src, "", "no links found")
+        for what, v in (("capacity", link.capacity), ("length", link.length),
+                        ("free-flow time", link.free_flow_time)):
+            if not (math.isfinite(v) and v >= 0):
+                raise InstanceError(src, f"line {no}", f"{what} must be a finite number >= 0, got {v!r}")
+        links.append(link)
+    meta = parse_metadata(text)
+    n_links = _header_count(meta, "NUMBER OF LINKS", src)
+    if n_links is not None and n_links != len(links):
+        where = f"line {rows[-1][0]}" if len(links) < n_links else "<NUMBER OF LINKS>"
+        raise InstanceError(src, where, f"the header announces {n_links} links (<NUMBER OF LINKS>) but "
+                                        f"{len(links)} link rows were read"
+                                        + (f", the last on line {rows[-1][0]} (file truncated?)"
+                                           if len(links) < n_links else ""))
+    n_nodes = _header_count(meta, "NUMBER OF NODES", src)
+    used = {v for link in links for v in (link.tail, link.head)}
+    if n_nodes is not None and len(used) > n_nodes:
+        raise InstanceError(src, "<NUMBER OF NODES>", f"the header announces {n_nodes} nodes but the links "
+                                                      f"use {len(used)} distinct nodes")
     return links
 
 
@@ -104,17 +155,29 @@ def read_metadata(path: str | os.PathLike[str]) -> dict[str, str]:
 def parse_node_table(text: str, src: str = "<text>") -> dict[int, tuple[float, float]]:
     """Node coordinates ``{node: (x, y)}`` from a ``*_node.tntp`` table (``node x y``, an optional
     header row)."""
-    out = {}
-    for no, raw in enumerate(text.splitlines(), 1):
+    out: dict[int, tuple[float, float]] = {}
+    lines = text.splitlines()
+    semis = [";" in raw for raw in lines if raw.strip()]
+    want_semicolon = len(semis) > 1 and sum(semis) * 2 > len(semis)     # most rows end in ';'
+    for no, raw in enumerate(lines, 1):
         f = raw.split(";")[0].split()
-        if len(f) < 3:
+        if not f or f[0].startswith("~"):
             continue
         try:
-            out[int(f[0])] = (float(f[1]), float(f[2]))
-        except ValueError:
-            if no == 1:
+            node, x, y = int(f[0]), float(f[1]), float(f[2])
+        except (ValueError, IndexError):
+            if no == 1 or (not out and not f[0].lstrip("-").isdigit()):
                 continue          # header row
-            raise InstanceError(src, f"line {no}", f"not a node row: {raw.strip()!r}") from None
+            raise InstanceError(src, f"line {no}", f"not a node row 'node x y': {raw.strip()!r}"
+                                + (" (file truncated?)" if no == len(lines) else "")) from None
+        if want_semicolon and ";" not in raw:
+            raise InstanceError(src, f"line {no}", f"row does not end in ';' like the others (file "
+                                                   f"truncated?): {raw.strip()!r}")
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise InstanceError(src, f"line {no}", f"coordinates must be finite, got {raw.strip()!r}")
+        if node in out:
+            raise InstanceError(src, f"line {no}", f"node {node} listed twice")
+        out[node] = (x, y)
     if not out:
         raise InstanceError(src, "", "no node coordinates found")
     return out
