@@ -1,0 +1,379 @@
+"""A live libsumo session for the closed loop: step to a time, read edge flows and bus positions.
+
+:class:`LiveSession` runs the recording run's simulation (:mod:`taopdp.simulation.runner`: the same
+network, trips, route mix, SUMO options and insertion schedule) in segments that the caller opens,
+steps and closes, so that a monitoring run can act between steps:
+
+* :meth:`LiveSession.open` starts SUMO for ``[begin, end)`` (fresh, or from a saved state), inserts
+  the trips departing in it exactly as :func:`~taopdp.simulation.runner.run_simulation` does (an
+  hour at a time, at the start of the segment and of every hour), and the GV buses
+  (:mod:`taopdp.simulation.buses`) when their departure falls in the segment;
+* :meth:`LiveSession.step_to` advances one 1-s step at a time and counts, per edge, the vehicles
+  that appear on it (entered from another edge or inserted on it): the recording run's **flow**
+  ``entered + departed`` of each 10-minute interval (a step ending at ``t`` belongs to the interval
+  containing ``t − 1``; the count of an interval is final once the simulation has passed its end);
+* it records every bus's arrival at and departure from the head vertex of each route edge
+  (:attr:`LiveSession.passages`), and applies forced delays (a bus held at speed 0);
+* :meth:`LiveSession.close` saves the state (``--save-state.rng``, 17 digits, as the recording
+  run) and closes SUMO. The session's own bookkeeping (:meth:`LiveSession.to_dict`) goes into the
+  caller's checkpoint beside the state file.
+
+A segment is always run as open → steps → save → close, also without interruption, so a resumed
+run executes exactly the code path of an uninterrupted one. Only one libsumo simulation can run per
+process.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from taopdp.simulation.assignment import VTYPE_XML
+from taopdp.simulation.buses import BUS_VTYPE, BusLine, bus_additional_xml
+from taopdp.simulation.demand import trips_for_hour
+from taopdp.simulation.runner import INTERVAL, Prepared, RunConfig, prepare, sumo_options
+from taopdp.simulation.sumo_env import SimulationError, binary, import_libsumo
+
+#: Edge speeds for the travel-time prediction: sampled every SPEED_SAMPLE s, averaged over
+#: SPEED_WINDOW s, floored at MIN_SPEED m/s.
+SPEED_SAMPLE = 10
+SPEED_WINDOW = 180
+MIN_SPEED = 1.0
+
+
+@dataclass(frozen=True)
+class BusDelay:
+    """A forced delay: the bus of ``uav`` is held at speed 0 from simulation time ``begin`` for
+    ``duration`` seconds (a stopped bus, an incident)."""
+
+    uav: str
+    begin: float
+    duration: float
+
+    def to_dict(self) -> dict:
+        return {"uav": self.uav, "begin": self.begin, "duration": self.duration}
+
+
+@dataclass(frozen=True)
+class BusSnapshot:
+    """Where a bus is now, with SUMO's current travel-time estimates ahead of it.
+
+    Attributes
+    ----------
+    time
+        Simulation time (s).
+    route_index
+        Index of the route edge the bus is on (or about to enter from a junction); ``-1`` before it
+        departed, ``len(route)`` after it arrived.
+    remaining
+        Predicted time to the end of the current edge (s): remaining length / current edge speed.
+    stopped
+        The bus is at a stop at the end of edge ``route_index`` (its head vertex is reached).
+    edge_times
+        ``{route index: predicted traversal time}`` for the edges after the current one up to the
+        requested index (``edge.getTraveltime``: length / mean speed of the vehicles on it now).
+    """
+
+    time: float
+    route_index: int
+    remaining: float
+    stopped: bool
+    edge_times: dict[int, float]
+
+
+class LiveSession:
+    """One closed-loop simulation (see the module docstring).
+
+    Parameters
+    ----------
+    config
+        The recording run's inputs (network, demand, scale, seed, warm-up, route assignment; the
+        work directory holds the network, the route-mix cache and the states).
+    lines
+        GV buses to drive, or ``None`` for *ghost* buses (no bus in SUMO: the traffic is exactly the
+        recording run's).
+    t0
+        Simulation time of the monitoring run's start (counts are indexed from it).
+    n_intervals
+        Number of 10-minute intervals counted from ``t0``.
+    delays
+        Forced bus delays.
+    """
+
+    def __init__(self, config: RunConfig, lines: tuple[BusLine, ...] | None, *, t0: float, n_intervals: int,
+                 delays: Sequence[BusDelay] = ()) -> None:
+        self.config = config
+        self.prep: Prepared = prepare(config)
+        self.lines = lines
+        self.t0 = float(t0)
+        self.edges = tuple(e.id for e in self.prep.instance.network.edges)
+        self.counts = np.zeros((len(self.edges), n_intervals))
+        self.complete_until = 0  # intervals [0, complete_until) are final
+        self.delays = tuple(delays)
+        self.passages: dict[str, dict[int, list[float | None]]] = {ln.uav: {} for ln in (lines or ())}
+        self.meetings: dict[str, list[list[float]]] = {}  # uav -> [[route_index, until]] of inserted stops
+        self._track: dict[str, tuple[int, bool]] = {}
+        self._held: set[str] = set()
+        self._ls = None
+        self._end = 0.0
+        self._prev: list[set[str]] = []
+        self._counting = False
+        work = config.work_dir
+        work.mkdir(parents=True, exist_ok=True)
+        self._vtype = work / "live-vtype.add.xml"
+        self._vtype.write_text(f"<additional>\n    {VTYPE_XML}\n</additional>\n")
+        self._bus_add = None
+        if lines:
+            self._bus_add = work / "live-buses.add.xml"
+            self._bus_add.write_text(bus_additional_xml(lines, self.prep.instance))
+        self._line = {ln.uav: ln for ln in (lines or ())}
+        net = self.prep.instance.network
+        self._row = {e: i for i, e in enumerate(self.edges)}
+        self._length = [e.length for e in net.edges]
+        self._speeds: list[list[float]] = [[] for _ in self.edges]
+
+    # -- segments --------------------------------------------------------------------------------
+
+    @property
+    def running(self) -> bool:
+        return self._ls is not None
+
+    def open(self, begin: float, end: float, state: Path | None) -> None:
+        """Start SUMO for ``[begin, end)`` (from ``state`` if given) and insert its trips and buses."""
+        ls = import_libsumo()
+        add = [str(self._vtype.resolve())] + ([str(self._bus_add.resolve())] if self._bus_add else [])
+        tag = f"{int(begin):07d}"
+        opts = sumo_options(self.prep, begin=begin, end=end, additional=add,
+                            log_file=self.config.work_dir / f"live_{tag}.log", state=state)
+        try:
+            ls.start([binary("sumo")] + opts)
+        except ls.TraCIException as exc:
+            raise SimulationError(f"SUMO failed to start: {exc}") from None
+        self._ls, self._end, self._begin = ls, float(end), float(begin)
+        self._hour_added = -1
+        known = set(ls.route.getIDList())
+        for (o, d, k), rid in self.prep.route_ids.items():
+            if rid not in known:
+                ls.route.add(rid, list(self.prep.mix.routes[o, d][k][0]))
+        self._counting = end > self.t0 + 1e-6
+        if self._counting:
+            for e in self.edges:
+                ls.edge.subscribe(e, [ls.constants.LAST_STEP_VEHICLE_ID_LIST])
+            # vehicles restored from the state are on their edge already: not "entered"
+            self._prev = [set(ls.edge.getLastStepVehicleIDs(e)) for e in self.edges]
+        for line in self.lines or ():
+            if begin - 1e-6 <= line.depart < end - 1e-6 and line.vehicle not in known_vehicles(ls):
+                self._add_bus(line)
+        for d in self.delays:  # a delay in force when the segment starts (a speed set is not in the state)
+            if d.begin <= begin < d.begin + d.duration and d.uav in self._line:
+                self._hold(d.uav, True)
+
+    def _add_bus(self, line: BusLine) -> None:
+        ls = self._ls
+        rid = f"route.{line.vehicle}"
+        if rid not in set(ls.route.getIDList()):
+            ls.route.add(rid, list(line.edges))
+        ls.vehicle.add(line.vehicle, rid, typeID=BUS_VTYPE, depart=f"{line.depart:.2f}", departPos="0",
+                       departSpeed="0", departLane="0")
+        for s in line.stops:
+            ls.vehicle.setBusStop(line.vehicle, s.stop_id, duration=line.dwell, until=s.until)
+
+    def step_to(self, t: float) -> None:
+        """Advance the simulation to time ``t`` (≤ the segment end) in 1-s steps."""
+        ls = self._ls
+        if ls is None:
+            raise SimulationError("live session: no segment is open")
+        if t > self._end + 1e-6:
+            raise SimulationError(f"live session: cannot step to {t:g} s past the segment end {self._end:g} s")
+        cfg, prep = self.config, self.prep
+        const = ls.constants.LAST_STEP_VEHICLE_ID_LIST
+        now = ls.simulation.getTime()
+        while now < t - 1e-6:
+            h = int(now // 3600)
+            if h != self._hour_added:  # the recording run's insertion schedule
+                lo, hi = max(self._begin, h * 3600.0), min(self._end, (h + 1) * 3600.0)
+                for trip in trips_for_hour(prep.od, prep.spec, h, cfg.seed, prep.mix):
+                    if lo <= trip.depart < hi:
+                        ls.vehicle.add(trip.id, prep.route_ids[trip.origin, trip.dest, trip.route], typeID="car",
+                                       depart=f"{trip.depart:.2f}", departLane="best", departSpeed="max")
+                self._hour_added = h
+            for d in self.delays:
+                if d.uav in self._line:
+                    if abs(now - d.begin) < 0.5:
+                        self._hold(d.uav, True)
+                    elif abs(now - (d.begin + d.duration)) < 0.5:
+                        self._hold(d.uav, False)
+            ls.simulationStep()
+            now = ls.simulation.getTime()
+            if self._counting and now > self.t0 + 1e-6:
+                n = int(math.floor((now - 1.0 - self.t0) / INTERVAL + 1e-9))
+                res = ls.edge.getAllSubscriptionResults()
+                col = self.counts[:, n] if n < self.counts.shape[1] else None
+                prev = self._prev
+                for i, e in enumerate(self.edges):
+                    cur = set(res[e][const])
+                    if col is not None:
+                        col[i] += len(cur - prev[i])
+                    prev[i] = cur
+                self.complete_until = max(self.complete_until, int(math.floor((now - self.t0) / INTERVAL + 1e-9)))
+            if self.lines:
+                self._track_buses(now)
+                if int(now) % SPEED_SAMPLE == 0:
+                    self._sample_speeds()
+
+    def close(self, save: Path | None) -> None:
+        """Save the state to ``save`` (if given) and close SUMO."""
+        ls = self._ls
+        if ls is None:
+            return
+        try:
+            if save is not None:
+                ls.simulation.saveState(str(save))
+        finally:
+            ls.close()
+            self._ls = None
+
+    # -- buses -----------------------------------------------------------------------------------
+
+    def _sample_speeds(self) -> None:
+        ls = self._ls
+        for i, e in enumerate(self.edges):
+            self._speeds[i].append(ls.edge.getLastStepMeanSpeed(e))
+            if len(self._speeds[i]) > SPEED_WINDOW // SPEED_SAMPLE:
+                self._speeds[i].pop(0)
+
+    def travel_time(self, edge: str) -> float:
+        """Predicted traversal time of ``edge`` (s): length / its mean speed over the last
+        ``SPEED_WINDOW`` seconds (sampled every ``SPEED_SAMPLE`` s; SUMO's rerouting device smooths
+        over 180 s the same way), at least ``MIN_SPEED``; the current travel time before any sample."""
+        i = self._row[edge]
+        length = self._length[i]
+        v = self._speeds[i]
+        if not v:
+            return float(self._ls.edge.getTraveltime(edge))
+        return length / max(sum(v) / len(v), MIN_SPEED)
+
+    def _hold(self, uav: str, on: bool) -> None:
+        ls, veh = self._ls, self._line[uav].vehicle
+        if veh in known_vehicles(ls):
+            ls.vehicle.setSpeed(veh, 0.0 if on else -1.0)
+        (self._held.add if on else self._held.discard)(uav)
+
+    def _track_buses(self, now: float) -> None:
+        ls = self._ls
+        running = set(ls.vehicle.getIDList())
+        for line in self.lines:
+            if line.vehicle not in running:
+                prev = self._track.get(line.uav)
+                if prev is not None and prev[0] < len(line.edges):  # arrived at the route end
+                    self._pass(line.uav, prev[0], now, now, prev[1])
+                    self._track[line.uav] = (len(line.edges), False)
+                continue
+            idx = ls.vehicle.getRouteIndex(line.vehicle)
+            stopped = bool(ls.vehicle.getStopState(line.vehicle) & 1)
+            prev = self._track.get(line.uav, (idx, False))
+            if idx != prev[0]:
+                for i in range(prev[0], idx):  # edges done since the last step
+                    self._pass(line.uav, i, now, now, prev[1] and i == prev[0])
+            if stopped and not (prev[1] and idx == prev[0]):
+                self.passages[line.uav].setdefault(idx, [now, None])
+            self._track[line.uav] = (idx, stopped)
+
+    def _pass(self, uav: str, i: int, arrive: float, depart: float, was_stopped: bool) -> None:
+        rec = self.passages[uav].setdefault(i, [arrive, None])
+        if rec[1] is None:
+            rec[1] = depart
+        if uav in self.meetings:
+            self.meetings[uav] = [m for m in self.meetings[uav] if int(m[0]) != i]
+
+    def snapshot(self, uav: str, upto: int) -> BusSnapshot:
+        """Where the bus of ``uav`` is, and the current travel times of its route edges up to ``upto``."""
+        ls, line = self._ls, self._line[uav]
+        now = ls.simulation.getTime()
+        tr = self._track.get(uav)
+        n = len(line.edges)
+        if tr is None:
+            idx, remaining, stopped = -1, 0.0, False
+        else:
+            idx, stopped = tr
+            remaining = 0.0
+            if idx < n and not stopped and line.vehicle in known_vehicles(ls):
+                road = ls.vehicle.getRoadID(line.vehicle)
+                edge = line.edges[idx]
+                length = ls.lane.getLength(f"{edge}_0")
+                if road == edge:
+                    left = max(0.0, length - ls.vehicle.getLanePosition(line.vehicle))
+                    remaining = self.travel_time(edge) * left / max(length, 1e-6)
+                elif not road.startswith(":"):  # not yet on its first edge
+                    remaining = self.travel_time(edge)
+                # on a junction after edge idx: its head vertex is reached (remaining 0)
+        times = {i: self.travel_time(line.edges[i]) for i in range(max(idx + 1, 0), min(upto + 1, n))}
+        return BusSnapshot(now, idx, remaining, stopped, times)
+
+    def set_meeting(self, uav: str, route_index: int, until: float) -> None:
+        """Make the bus of ``uav`` stop at the end of route edge ``route_index`` until ``until`` (the
+        end of the flight whose rendezvous moved off the timetable). An inserted meeting stop of the
+        same flight (same ``until``) is removed first; a target that is a scheduled stop needs no
+        inserted stop. Meetings of earlier flights the bus has not reached yet stay."""
+        ls, line = self._ls, self._line[uav]
+        veh = line.vehicle
+        scheduled = {s.route_index for s in line.stops}
+        mine = self.meetings.setdefault(uav, [])
+        for m in [m for m in mine if abs(m[1] - until) < 1e-6]:
+            ls.vehicle.replaceStop(veh, sorted(self._pending_stops(uav)).index(int(m[0])), "")
+            mine.remove(m)
+        if route_index in scheduled:
+            return
+        k = sum(1 for r in self._pending_stops(uav) if r < route_index)
+        edge = line.edges[route_index]
+        length = ls.lane.getLength(f"{edge}_0")
+        ls.vehicle.insertStop(veh, k, edge, pos=max(0.1, length - 1.0), laneIndex=0, duration=line.dwell,
+                              until=until)
+        mine.append([route_index, until])
+
+    def _pending_stops(self, uav: str) -> list[int]:
+        """Route indices of the scheduled stops the bus has not left yet."""
+        line = self._line[uav]
+        done = self.passages[uav]
+        left = [s.route_index for s in line.stops if not (s.route_index in done and done[s.route_index][1] is not None)]
+        return sorted(left + [int(m[0]) for m in self.meetings.get(uav, [])])
+
+    # -- flows -----------------------------------------------------------------------------------
+
+    def provisional(self, n_from: int) -> np.ndarray:
+        """``(E,)`` flow estimate for an interval ``>= n_from`` that is not complete: the current
+        interval's count so far scaled to 10 minutes (the last complete interval's if it has just
+        begun)."""
+        now = self._ls.simulation.getTime() if self._ls is not None else self.t0
+        n = int(math.floor((now - self.t0) / INTERVAL + 1e-9))
+        elapsed = now - self.t0 - n * INTERVAL
+        if elapsed >= 1.0 and n < self.counts.shape[1]:
+            return self.counts[:, n] * (INTERVAL / elapsed)
+        return self.counts[:, n - 1].copy() if n >= 1 else np.zeros(len(self.edges))
+
+    # -- checkpoint ------------------------------------------------------------------------------
+
+    def to_dict(self) -> dict:
+        """The session's bookkeeping besides the SUMO state (for the run checkpoint)."""
+        return {"passages": {u: {str(i): v for i, v in p.items()} for u, p in self.passages.items()},
+                "meetings": self.meetings, "track": {u: list(v) for u, v in self._track.items()},
+                "held": sorted(self._held), "complete_until": self.complete_until, "speeds": self._speeds}
+
+    def restore(self, d: dict, counts: np.ndarray) -> None:
+        """Undo :meth:`to_dict` (and the counts so far) after loading a state."""
+        self.passages = {u: {int(i): list(v) for i, v in p.items()} for u, p in d["passages"].items()}
+        self.meetings = {u: [list(m) for m in v] for u, v in d["meetings"].items()}
+        self._track = {u: (int(v[0]), bool(v[1])) for u, v in d["track"].items()}
+        self._held = set(d["held"])
+        self.complete_until = int(d["complete_until"])
+        self._speeds = [list(v) for v in d["speeds"]]
+        self.counts[:, : counts.shape[1]] = counts
+
+
+def known_vehicles(ls) -> set[str]:
+    """Vehicles SUMO knows now (running)."""
+    return set(ls.vehicle.getIDList())
