@@ -14,7 +14,6 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from taopdp.cli_options import at_least, bounded, positive
 from taopdp.errors import TaopdpError
 
 #: Exit codes of every command (documented in the help and in docs/cli.md).
@@ -69,16 +68,13 @@ def solve(
         "--formulation", "-f", help="taop-dp, taop, otop-rv, top, top-dp (`taopdp formulations`); default "
                                     "taop-dp, or top for a TOP/OP benchmark file")] = None,
     backend: Annotated[str, typer.Option("--backend", "-b", help="highs, cpsat, enum, greedy, pyomo:NAME")] = "enum",
-    time_limit: Annotated[float | None, typer.Option(help="seconds", callback=positive("s"))] = None,
-    gap: Annotated[float | None, typer.Option(help="relative MIP gap, e.g. 0.01",
-                                              callback=at_least(0, "relative MIP gap, e.g. 0.01"))] = None,
-    threads: Annotated[int | None, typer.Option(help="solver threads", callback=at_least(1, "solver threads"))] = None,
-    seed: Annotated[int, typer.Option(help="random seed", callback=at_least(0, "random seed"))] = 0,
-    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]",
-                                        callback=bounded(0, 1, "OTOP-RV exponent, eq. 16", lo_open=True))] = 0.8,
+    time_limit: Annotated[float | None, typer.Option(help="seconds")] = None,
+    gap: Annotated[float | None, typer.Option(help="relative MIP gap, e.g. 0.01")] = None,
+    threads: Annotated[int | None, typer.Option(help="solver threads")] = None,
+    seed: Annotated[int, typer.Option(help="random seed")] = 0,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]")] = 0.8,
     decay: Annotated[float | None, typer.Option(help="TOP/OP benchmark file: decay constant c in seconds "
-                                                     "(top-dp; default its time budget)",
-                                                     callback=positive("s"))] = None,
+                                                     "(top-dp; default its time budget)")] = None,
     model_variant: Annotated[str, typer.Option(help="MILP backends: as-written or strengthened")] = "as-written",
     export_model: Annotated[Path | None, typer.Option(help="write the MILP as .lp or .mps")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o",
@@ -186,14 +182,12 @@ def compare(
     formulations: Annotated[str, typer.Option(help="comma-separated formulation names (default: the natural "
                                                    "one of the file)")] = "",
     backends: Annotated[str, typer.Option(help="comma-separated backend names")] = "enum,cpsat,highs,greedy",
-    time_limit: Annotated[float | None, typer.Option(help="seconds per solve", callback=positive("s"))] = None,
-    threads: Annotated[int | None, typer.Option(help="solver threads", callback=at_least(1, "solver threads"))] = None,
-    seed: Annotated[int, typer.Option(help="random seed", callback=at_least(0, "random seed"))] = 0,
+    time_limit: Annotated[float | None, typer.Option(help="seconds per solve")] = None,
+    threads: Annotated[int | None, typer.Option(help="solver threads")] = None,
+    seed: Annotated[int, typer.Option(help="random seed")] = 0,
     model_variant: Annotated[str, typer.Option(help="MILP backends: as-written or strengthened")] = "strengthened",
-    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]",
-                                        callback=bounded(0, 1, "OTOP-RV exponent, eq. 16", lo_open=True))] = 0.8,
-    decay: Annotated[float | None, typer.Option(help="TOP/OP benchmark file: decay constant c, s",
-                                                callback=positive("s"))] = None,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]")] = 0.8,
+    decay: Annotated[float | None, typer.Option(help="TOP/OP benchmark file: decay constant c, s")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="also write the table: .csv or .json "
                                                                        "('-': JSON on standard output)")] = None,
 ) -> None:
@@ -253,8 +247,7 @@ def compare(
 def convert(
     source: Annotated[Path, typer.Argument(help="a Chao TOP / Tsiligirides OP benchmark file, or instance JSON")],
     output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write ('-': standard output)")],
-    decay: Annotated[float | None, typer.Option(help="decay constant c in seconds (default: the time budget)",
-                                                callback=positive("s"))]
+    decay: Annotated[float | None, typer.Option(help="decay constant c in seconds (default: the time budget)")]
     = None,
 ) -> None:
     """Write a benchmark file as taopdp instance JSON (format detected from the content)."""
@@ -276,8 +269,7 @@ def verify(
     instance: Annotated[Path, typer.Argument(help=INSTANCE_HELP)],
     result: Annotated[Path, typer.Argument(help="result JSON written by `taopdp solve --output`")],
     formulation: Annotated[str | None, typer.Option(help="override the result's formulation")] = None,
-    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta",
-                                        callback=bounded(0, 1, "OTOP-RV exponent, eq. 16", lo_open=True))] = 0.8,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta")] = 0.8,
 ) -> None:
     """Check a plan independently of any backend; exit 1 and list every violation if infeasible."""
     from taopdp.library import resolve
@@ -300,15 +292,13 @@ def import_tntp(
     folder: Annotated[Path, typer.Argument(help="TNTP network folder (*_net.tntp + node coordinates)")],
     output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write ('-': standard output)")],
     uavs: Annotated[str, typer.Option(help="'auto' or START:END pairs, e.g. '4:22,22:4'")] = "auto",
-    n_uavs: Annotated[int, typer.Option(help="number of UAVs when --uavs auto", callback=at_least(1, "UAVs"))] = 2,
+    n_uavs: Annotated[int, typer.Option(help="number of UAVs when --uavs auto")] = 2,
     reach: Annotated[float, typer.Option(help="--uavs auto: start and end at most this fraction of the range "
-                                               "speed × budget apart",
-                                               callback=bounded(0, 1, "of speed × budget", lo_open=True))] = 0.75,
-    speed: Annotated[float, typer.Option(help="UAV speed, m/s", callback=positive("m/s"))] = 1000.0 / 60.0,
-    budget: Annotated[float, typer.Option(help="flight budget T, s", callback=positive("s"))] = 1800.0,
-    decay: Annotated[float, typer.Option(help="decay constant c, s", callback=positive("s"))] = 900.0,
-    weight: Annotated[float, typer.Option(help="weight of every edge",
-                                          callback=at_least(0, "weight of an edge"))] = 1.0,
+                                               "speed × budget apart")] = 0.75,
+    speed: Annotated[float, typer.Option(help="UAV speed, m/s")] = 1000.0 / 60.0,
+    budget: Annotated[float, typer.Option(help="flight budget T, s")] = 1800.0,
+    decay: Annotated[float, typer.Option(help="decay constant c, s")] = 900.0,
+    weight: Annotated[float, typer.Option(help="weight of every edge")] = 1.0,
     crs: Annotated[str | None, typer.Option(help="override: lonlat or xy")] = None,
     coord_unit: Annotated[str | None, typer.Option(help="override: unit of xy coordinates (m, km, ft, mi)")] = None,
     lengths: Annotated[str, typer.Option(help="coords (distance of end nodes) or tntp (length column)")] = "coords",
@@ -407,11 +397,7 @@ def _register_subcommands() -> None:
             mod.register(app)
 
 
-try:
-    _register_subcommands()
-except KeyboardInterrupt:  # Ctrl-C while the subcommands import (pandas, ...): as in main()
-    Console(stderr=True).print("interrupted", markup=False)
-    sys.exit(EXIT_INTERRUPTED)
+_register_subcommands()
 
 
 def main() -> None:
