@@ -43,6 +43,7 @@ class BnpBackend(Backend):
     summary = "branch-and-price over routes (HiGHS master, ng-route/DSSR labelling, completion bounds)"
     terms = frozenset({PairProfit, VertexPrize})
     exact = True
+    honours = frozenset({"time_limit", "gap"})
 
     def available(self) -> bool:
         try:

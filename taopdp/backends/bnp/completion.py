@@ -41,44 +41,50 @@ class CompletionBound:
         np.minimum.at(W, groups, dt)
         keep = A > 0
         A, B, W = A[keep], B[keep], W[keep]
-        ub = np.zeros(GRID + 1)
-        for g in range(GRID):
-            t = g * self.step
-            v = A - B * t
-            pos = v > 0
-            if not pos.any():
-                break                      # values only fall with t: the rest stays 0
-            ub[g] = min(_knapsack(v[pos], W[pos], limit - t), _sequencing(v[pos], B[pos], W[pos], limit - t))
-        self.ub = ub.tolist()
+        t = np.arange(GRID) * self.step
+        cap = limit - t
+        V = np.maximum(A[None, :] - B[None, :] * t[:, None], 0.0)
+        ub = np.minimum(_knapsack(V, W, cap), _sequencing(V, B, W, cap)) if len(A) else np.zeros(GRID)
+        self.ub = [*np.maximum(ub, 0.0).tolist(), 0.0]
 
     def at(self, t: float) -> float:
         g = int(t * self.inv)
         return self.ub[g] if g < GRID else 0.0
 
 
-def _knapsack(v: np.ndarray, w: np.ndarray, cap: float) -> float:
-    if cap < 0:
-        return 0.0
-    free = w <= 0
-    total = float(v[free].sum())
-    v, w = v[~free], w[~free]
-    order = np.argsort(-v / w)
-    v, w = v[order], w[order]
-    cw = np.cumsum(w)
-    n = int(np.searchsorted(cw, cap, side="right"))
-    total += float(v[:n].sum())
-    if n < len(v):
-        prev = cw[n - 1] if n else 0.0
-        total += float(v[n] * (cap - prev) / w[n])
+def _knapsack(V: np.ndarray, w: np.ndarray, cap: np.ndarray) -> np.ndarray:
+    """Fractional knapsack per row of values ``V`` (items' times ``w``, capacity ``cap`` per row)."""
+    ratio = np.where(w > 0, V / np.where(w > 0, w, 1.0), np.inf)
+    order = np.argsort(-ratio, axis=1, kind="stable")
+    vs = np.take_along_axis(V, order, axis=1)
+    ws = w[order]
+    cw = np.cumsum(ws, axis=1)
+    full = cw <= cap[:, None]
+    total = np.where(full, vs, 0.0).sum(axis=1)
+    n = full.sum(axis=1)
+    rows = np.flatnonzero(n < V.shape[1])
+    if len(rows):
+        k = n[rows]
+        prev = np.where(k > 0, cw[rows, np.maximum(k - 1, 0)], 0.0)
+        wk = ws[rows, k]
+        total[rows] += np.where(wk > 0, vs[rows, k] * np.maximum(cap[rows] - prev, 0.0) / np.where(wk > 0, wk, 1.0),
+                                0.0)
     return total
 
 
-def _sequencing(v: np.ndarray, b: np.ndarray, w: np.ndarray, cap: float) -> float:
-    bmin = float(b.min())
-    if bmin <= 0:
-        return np.inf
-    vals = np.concatenate(([0.0], np.cumsum(np.sort(v)[::-1])))
-    s = np.cumsum(np.sort(w))                         # s[j-1] = j smallest times
-    kmax = int(np.searchsorted(s, cap, side="right"))
-    q = np.concatenate(([0.0, 0.0], np.cumsum(s)))[: kmax + 1]   # q[k] = Σ_{j<k} s_j
-    return float(np.max(vals[: kmax + 1] - bmin * q))
+def _sequencing(V: np.ndarray, b: np.ndarray, w: np.ndarray, cap: np.ndarray) -> np.ndarray:
+    """Per row: max_k (k best values − b_min · Σ_{j<k} (j smallest times)) within the capacity."""
+    pos = V > 0
+    bmin = np.where(pos, b[None, :], np.inf).min(axis=1)
+    n_rows = V.shape[0]
+    vals = np.concatenate((np.zeros((n_rows, 1)), np.cumsum(-np.sort(-V, axis=1), axis=1)), axis=1)
+    S = np.concatenate((np.zeros((n_rows, 1)), np.cumsum(np.sort(np.where(pos, w[None, :], np.inf), axis=1),
+                                                         axis=1)), axis=1)
+    Q = np.concatenate((np.zeros((n_rows, 1)), np.cumsum(S, axis=1)[:, :-1]), axis=1)
+    ok = cap[:, None] >= S
+    with np.errstate(invalid="ignore"):
+        val = np.where(ok, vals - np.where(np.isfinite(bmin), bmin, 0.0)[:, None] * np.where(ok, Q, 0.0), -np.inf)
+    out = val.max(axis=1)
+    out[~(bmin > 0)] = np.inf          # no decay among the items: no sequencing argument
+    out[~pos.any(axis=1)] = 0.0
+    return out

@@ -9,7 +9,8 @@ Feillet & Gendreau 2007; ng-routes of Baldacci, Mingozzi & Roberti 2011):
   ``memory ⊆ memory'``;
 - a label is dropped when ``t + to_end[v] > T`` (eq. 8, :class:`~taopdp.backends.problem.UavBounds`)
   or when its reduced profit plus the :class:`~.completion.CompletionBound` cannot be positive;
-- the ng-relaxation forbids revisiting a vertex held in the memory only; when the best paths
+- the ng-relaxation forbids revisiting a vertex held in the memory only (the memory keeps the
+  ng-neighbours of the current vertex and the previous vertex, so no i → j → i); when the best paths
   still repeat a vertex, the repeated vertex joins the neighbourhoods of the vertices on the
   cycle (decremental state-space relaxation, DSSR) and the pricing runs again, so that every
   column that reaches the master is elementary (eq. 7);
@@ -132,17 +133,19 @@ class Pricer:
 
     def _label(self, alpha, sigma, banned, bound, deadline, heuristic):
         net = self.net
-        head, dt, slope, pair, out = net.head, net.dt, net.slope, net.pair, net.out
+        head, dt, slope, out = net.head, net.dt, net.slope, net.out
         to_end, limit, prune = net.bounds.to_end, net.bounds.limit, net.bounds.prune
         end, start = net.end, net.start
         bit, ng = self.bit, self.ng
-        closed_free = start == end and not self.pair_once      # s -> j -> s is elementary
+        # s -> j -> s is an elementary closed tour, but it traverses its pair twice (eq. 5)
+        no_return = start == end and self.pair_once
         ub = bound.ub
         inv = bound.inv
         n_grid = len(ub) - 1
         thr = sigma + RC_EPS
         # labels: parallel lists
-        T, P, M, V, PAR, ARC, LP = [0.0], [0.0], [bit[start]], [start], [-1], [-1], [-1]
+        T, P, M, V, PAR, ARC = [0.0], [0.0], [bit[start]], [start], [-1], [-1]
+        FIRST = [False]                   # label one arc after s, which cannot close the tour
         dead = [False]
         buckets: dict[int, list[int]] = {v: [] for v in out}
         buckets[start].append(0)
@@ -156,15 +159,17 @@ class Pricer:
             steps += 1
             if steps & 1023 == 0 and time.perf_counter() > deadline:
                 raise OutOfTime
-            rp, mem, lastp = P[i], M[i], LP[i]
-            for a in out[V[i]]:
+            rp, mem, v = P[i], M[i], V[i]
+            first = no_return and v == start
+            keep_v = bit[v]
+            for a in out[v]:
                 if a in banned:
                     continue
                 j = head[a]
                 t2 = t + dt[a]
-                if pair[a] == lastp and not (closed_free and j == end):
-                    continue
                 if j == end:
+                    if FIRST[i]:
+                        continue
                     if t2 <= limit:
                         rc = rp + alpha[a] - slope[a] * t2
                         if rc > thr:
@@ -179,16 +184,16 @@ class Pricer:
                 g = int(t2 * inv)
                 if rp2 + (ub[g] if g < n_grid else 0.0) <= thr:
                     continue
-                mem2 = (mem & ng[j]) | bj
+                mem2 = (mem & ng[j]) | bj | keep_v        # the previous vertex too: no i -> j -> i
                 bucket = buckets[j]
                 dominated = False
                 keep = []
                 for o in bucket:
                     to, po = T[o], P[o]
-                    if to <= t2 and po >= rp2 and (heuristic or M[o] & ~mem2 == 0):
+                    if to <= t2 and po >= rp2 and (heuristic or M[o] & ~mem2 == 0) and FIRST[o] <= first:
                         dominated = True
                         break
-                    if t2 <= to and rp2 >= po and (heuristic or mem2 & ~M[o] == 0):
+                    if t2 <= to and rp2 >= po and (heuristic or mem2 & ~M[o] == 0) and first <= FIRST[o]:
                         dead[o] = True
                     else:
                         keep.append(o)
@@ -207,7 +212,7 @@ class Pricer:
                 V.append(j)
                 PAR.append(i)
                 ARC.append(a)
-                LP.append(pair[a])
+                FIRST.append(first)
                 dead.append(False)
                 keep.append(n)
                 buckets[j] = keep

@@ -73,6 +73,9 @@ class BranchAndPrice:
         scale = sum(abs(v) + s * c.net.bounds.limit for c in self.classes for v, s in zip(c.net.value, c.net.slope,
                                                                                         strict=True))
         self.big_m = 10.0 * (1.0 + scale)
+        #: every route profit is an integer (no decay, integral weights / prizes): round bounds down
+        self.integral = all(s == 0.0 and v == round(v) for c in self.classes
+                            for v, s in zip(c.net.value, c.net.slope, strict=True))
         self.pool: list[Column] = []
         self._seen: set[tuple[int, tuple[int, ...]]] = set()
         self.best = -math.inf
@@ -166,7 +169,7 @@ class BranchAndPrice:
         seq = 0
         root = Node(-math.inf, seq, math.inf)
         heapq.heappush(open_, root)
-        current_bound = self.trivial_bound()
+        current_bound = self._round(self.trivial_bound())
         last_mip = 0
         try:
             while open_:
@@ -220,10 +223,10 @@ class BranchAndPrice:
                 return -math.inf, None, master
             new, lagrange = self._price(master, y, rows, banned)
             if lagrange is not None:
-                bound = min(bound, obj + lagrange + RC_EPS * m_total)
+                bound = min(bound, self._round(obj + lagrange + RC_EPS * m_total))
                 self._current = min(self._current, bound)
             if not new:
-                bound = min(bound, obj + RC_EPS * m_total)
+                bound = min(bound, self._round(obj + RC_EPS * m_total))
                 break
             if bound <= self._threshold():
                 return bound, None, master
@@ -232,6 +235,10 @@ class BranchAndPrice:
         if artificial > INT_TOL:
             return -math.inf, None, master
         return bound, x, master
+
+    def _round(self, bound: float) -> float:
+        """An upper bound on the objective; integral objectives take its floor."""
+        return math.floor(bound + OBJ_TOL) if self.integral else bound
 
     def _banned(self, rows: tuple[BranchRow, ...]) -> list[frozenset[int]]:
         out: list[set[int]] = [set() for _ in self.classes]
