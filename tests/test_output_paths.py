@@ -155,3 +155,20 @@ def test_stdout_where_one_json_file_is_written(tmp_path, capsys, monkeypatch):
         code, out, err = taopdp(["import-tntp", str(tntp), "-o", "-"], capsys)
         assert code == 0, err
         assert json.loads(out)["network"]["nodes"] and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("case", sorted(FILE_OUTPUTS) + sorted(FOLDER_OUTPUTS))
+def test_read_only_folder_refused_whoever_runs(case, tmp_path, capsys, monkeypatch):
+    """As the test above, for root too: the folder is made to look read-only (``os.access``)."""
+    import taopdp.output_paths as op
+
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    real = os.access
+    monkeypatch.setattr(op.os, "access", lambda p, mode: False if Path(p) == ro else real(p, mode))
+    template, option = {**FILE_OUTPUTS, **FOLDER_OUTPUTS}[case]
+    target = str(ro / ("x.json" if case in FILE_OUTPUTS else "out"))
+    code, _, err = taopdp(_argv(template, target, tmp_path / "ok"), capsys)
+    line = _one_line_error(code, err, option, str(ro))
+    assert "not writable" in line
+    assert list(ro.iterdir()) == []
