@@ -1,7 +1,7 @@
 """Heuristic backend ``alns``: adaptive large neighbourhood search on the heuristic route state.
 
-Start: ``greedy``'s start plan, best-ratio construction and local search
-(:mod:`taopdp.backends.heuristic`). Then, until the time limit or ``patience`` iterations without
+Start: ``greedy``'s start plan, best-ratio construction, local search and a short iterated local
+search (:mod:`taopdp.backends.heuristic`). Then, until the time limit or ``patience`` iterations without
 a new best plan: draw a destroy and a repair operator by roulette wheel
 (:class:`~.adaptive.RouletteWheel`), destroy (:mod:`~.operators`), repair the touched routes,
 accept or reject by simulated annealing (:class:`~.adaptive.Annealing`), and credit both
@@ -28,7 +28,9 @@ from taopdp.backends.alns.adaptive import Annealing, RouletteWheel
 from taopdp.backends.alns.problem import FastProblem
 from taopdp.backends.base import Backend, RawSolution
 from taopdp.backends.heuristic import evaluators
-from taopdp.backends.heuristic.search import Search
+from taopdp.backends.heuristic.acceptance import ThresholdAcceptance
+from taopdp.backends.heuristic.perturbation import Ruin
+from taopdp.backends.heuristic.search import Search, iterated_local_search
 from taopdp.backends.heuristic.start import start_routes
 from taopdp.formulations.base import compose
 from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, VertexPrize
@@ -67,8 +69,10 @@ class AlnsBackend(Backend):
     honours = frozenset({"time_limit", "seed"})
 
     def __init__(self, patience: int = 1500, restart: int = 150, start: float = 0.02,
-                 cooling: float = 0.99, max_interior: int | None = None, max_span: int | None = None) -> None:
+                 cooling: float = 0.99, max_interior: int | None = None, max_span: int | None = None,
+                 ils_rounds: int = 30, ils_share: float = 0.4) -> None:
         self.patience, self.restart = patience, restart
+        self.ils_rounds, self.ils_share = ils_rounds, ils_share
         self.start, self.cooling = start, cooling
         self.max_interior, self.max_span = max_interior, max_span
 
@@ -77,7 +81,8 @@ class AlnsBackend(Backend):
 
     def settings(self) -> dict:
         return {"patience": self.patience, "restart": self.restart, "start": self.start,
-                "cooling": self.cooling, "max_interior": self.max_interior, "max_span": self.max_span}
+                "cooling": self.cooling, "max_interior": self.max_interior, "max_span": self.max_span,
+                "ils_rounds": self.ils_rounds, "ils_share": self.ils_share}
 
     def unsupported(self, declaration: Declaration) -> str | None:
         return super().unsupported(declaration) or evaluators.unsupported(declaration)
@@ -103,12 +108,17 @@ class AlnsBackend(Backend):
         decl = data.declaration
         declared = compose("declared", *decl.objective, sharing=decl.sharing, routes=decl.routes)
         search.state.set_routes(routes)
-        ok = search.improve(True, deadline) and search.improve(False, deadline)
-        best_plan, best_routes = search.plan(), search.state.copy_routes()
-        best = declared.evaluate(data.instance, best_plan)
-        log = [f"start {best:.6f} after {time.perf_counter() - t0:.3f} s"]
-        found_at = time.perf_counter() - t0
         rng = random.Random(options.seed)
+        evaluate = lambda plan: declared.evaluate(data.instance, plan)  # noqa: E731
+        best_plan, best, _, _ = iterated_local_search(
+            search, rng, iterations=self.ils_rounds, patience=self.ils_rounds,
+            deadline=min(deadline, t0 + self.ils_share * limit), evaluate=evaluate,
+            accept=ThresholdAcceptance(), perturb=Ruin())
+        idx = {v: i for i, v in enumerate(problem.ids)}
+        search.state.set_routes([[idx[v] for v in r.vertices] for r in best_plan.routes])
+        best_routes, ok = search.state.copy_routes(), time.perf_counter() <= deadline
+        found_at = time.perf_counter() - t0
+        log = [f"start (ILS) {best:.6f} after {found_at:.3f} s"]
         destroy = operators.DENSE_DESTROY if search.dense is not None else operators.ROAD_DESTROY
         repair = REPAIRS
         dwheel, rwheel = RouletteWheel(len(destroy)), RouletteWheel(len(repair))
