@@ -1,0 +1,175 @@
+"""The ``alns`` backend (taopdp.backends.alns): determinism, never above a proven optimum, the time
+limit, feasibility of every destroy operator, the adaptive weights and the acceptance.
+
+Brute force over every plan gives the optimum of seeded random tiny instances; Sioux Falls optima
+are the proven ones of the shared suite (taop-dp 19.822474, taop 56, otop-rv 38.379174).
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+from brute_force import brute_force_optimum
+from tiny_instances import random_instance
+
+from taopdp.backends import get_backend
+from taopdp.backends.alns import AlnsBackend, operators
+from taopdp.backends.alns.adaptive import Annealing, RouletteWheel
+from taopdp.backends.alns.backend import default_time_limit
+from taopdp.backends.alns.problem import FastProblem
+from taopdp.backends.heuristic import evaluators
+from taopdp.backends.heuristic.search import Search
+from taopdp.backends.heuristic.start import start_routes
+from taopdp.backends.heuristic.state import Problem
+from taopdp.backends.problem import ProblemData
+from taopdp.formulations import get_formulation
+from taopdp.importers import instance_from_chao
+from taopdp.instance import load_instance
+from taopdp.plan import SolveOptions, TerminationCondition
+from taopdp.verify import verify_plan
+
+ROOT = Path(__file__).resolve().parents[2]
+SIOUX = ROOT / "instances" / "sioux.json"
+CHAO = ROOT / "data" / "benchmarks" / "top_chao1996"
+SIOUX_OPTIMA = {"taop-dp": 19.822474, "taop": 56.0, "otop-rv": 38.379174}
+
+
+def fast_alns() -> AlnsBackend:
+    """Stops after 60 iterations without a new best plan (well before any time limit here)."""
+    return AlnsBackend(patience=60, restart=20)
+
+
+def solve(backend, inst, name: str, **opts):
+    form = get_formulation(name)
+    res = backend.solve(inst, form, SolveOptions(**opts))
+    assert res.plan is not None, res.message
+    assert verify_plan(inst, form, res.plan, res.objective).ok
+    return res
+
+
+def test_registered_and_heuristic():
+    b = get_backend("alns")
+    assert isinstance(b, AlnsBackend)
+    assert not b.exact
+    assert {"taop-dp", "taop", "otop-rv", "top", "top-dp"} <= b.formulations
+
+
+def test_default_time_limit_scales_with_the_fleet():
+    assert default_time_limit(1) == default_time_limit(2) == 2.0
+    assert default_time_limit(10) == pytest.approx(5.0)
+
+
+@pytest.mark.parametrize("name", ["taop-dp", "otop-rv"])
+def test_same_seed_same_plan(name):
+    inst = load_instance(SIOUX)
+    a = solve(fast_alns(), inst, name, seed=3, time_limit=120)
+    b = solve(fast_alns(), inst, name, seed=3, time_limit=120)
+    assert a.termination is b.termination is TerminationCondition.COMPLETED
+    assert a.plan == b.plan
+    assert a.objective == b.objective
+
+
+@pytest.mark.parametrize("name", sorted(SIOUX_OPTIMA))
+def test_sioux_reaches_and_never_exceeds_the_optimum(name):
+    res = solve(fast_alns(), load_instance(SIOUX), name, seed=0, time_limit=120)
+    assert res.objective <= SIOUX_OPTIMA[name] + 1e-5
+    assert res.objective == pytest.approx(SIOUX_OPTIMA[name], abs=1e-5)
+    assert res.status.value == "feasible" and res.bound is None      # never claims optimality
+
+
+@pytest.mark.parametrize("name", ["taop-dp", "taop", "otop-rv", "top", "top-dp"])
+@pytest.mark.parametrize("seed", range(4))
+def test_never_above_brute_force(name, seed):
+    rng = random.Random(100 + seed)
+    inst = random_instance(rng, 6, 2, node_based=name.startswith("top"))
+    form = get_formulation(name)
+    opt = brute_force_optimum(inst, form)
+    res = fast_alns().solve(inst, form, SolveOptions(seed=seed, time_limit=60))
+    if opt is None:
+        assert res.plan is None
+        return
+    assert res.plan is not None and verify_plan(inst, form, res.plan, res.objective).ok
+    assert res.objective <= opt + 1e-6
+
+
+def test_time_limit_returns_a_verified_plan():
+    """A limit far below what the search needs: it stops and returns a plan that passes."""
+    inst = load_instance(ROOT / "instances" / "chicago-sketch-fleet10.json")
+    res = solve(get_backend("alns"), inst, "taop-dp", seed=0, time_limit=0.05)
+    assert res.termination in (TerminationCondition.TIME_LIMIT, TerminationCondition.COMPLETED)
+
+
+def test_chao_top_never_above_published():
+    inst = instance_from_chao(CHAO / "p2.3.d.txt")
+    res = solve(get_backend("alns"), inst, "top", seed=0, time_limit=0.5)
+    assert res.objective <= 105 + 1e-6          # proven optimum (known_values.csv)
+
+
+def _search(inst, name):
+    data = ProblemData.build(inst, get_formulation(name).declare())
+    pb = FastProblem(data)
+    search = Search(pb, evaluators.compile_objective(data.declaration, pb))
+    if search.dense is None:
+        search.segments.step = pb.chain_step
+    search.state.set_routes(start_routes(pb))
+    search.improve(True, float("inf"))
+    return data, search
+
+
+@pytest.mark.parametrize(("path", "name", "ops"), [
+    (SIOUX, "taop-dp", operators.ROAD_DESTROY),
+    (SIOUX, "otop-rv", operators.ROAD_DESTROY),
+    (CHAO / "p2.3.d.txt", "top", operators.DENSE_DESTROY),
+])
+def test_destroy_and_repair_keep_every_rule(path, name, ops):
+    """Each operator, applied 25 times with a seeded generator: the plan passes the verifier,
+    the counters equal a fresh recount, the evaluator equals the formulation's evaluate."""
+    inst = instance_from_chao(path) if path.suffix == ".txt" else load_instance(path)
+    data, search = _search(inst, name)
+    form, rng, state = get_formulation(name), random.Random(5), search.state
+    applied = 0
+    for op in ops:
+        for _ in range(25):
+            touched = op(search, rng)
+            if touched is None:
+                continue
+            applied += 1
+            assert set(touched) <= set(range(len(state.routes)))
+            operators.Repair(0.3, sequential=True)(search, touched, rng, float("inf"))
+            plan = search.plan()
+            value = form.evaluate(inst, plan)
+            assert verify_plan(inst, form, plan, value).ok, op.__name__
+            pc, vc = list(state.pc), list(state.vc)
+            state.set_routes(state.copy_routes())
+            assert (pc, vc) == (state.pc, state.vc), op.__name__
+            assert search.value() == pytest.approx(value, abs=1e-6), op.__name__
+    assert applied > 0
+
+
+def test_fast_problem_matches_the_heuristic_problem():
+    data = ProblemData.build(load_instance(SIOUX), get_formulation("taop-dp").declare())
+    slow, fast = Problem(data), FastProblem(data)
+    assert [x for r in fast.dist for x in r] == pytest.approx([x for r in slow.dist for x in r])
+    assert sum(fast.chain_step) < fast.n
+
+
+def test_roulette_wheel_favours_the_scoring_operator():
+    wheel, rng = RouletteWheel(2, segment=10), random.Random(0)
+    for _ in range(200):
+        i = wheel.pick(rng)
+        wheel.reward(i, "best" if i == 0 else "rejected")
+    assert wheel.weights[0] > 5 * wheel.weights[1]
+    assert wheel.weights[1] >= wheel.floor
+
+
+def test_annealing_accepts_better_and_cools():
+    acc, rng = Annealing(start=0.1, cooling=0.5), random.Random(0)
+    acc.reheat(10.0)
+    assert acc.temperature == pytest.approx(1.0)
+    assert acc(5.0, 4.0, rng)
+    assert acc.temperature == pytest.approx(0.5)
+    for _ in range(60):
+        acc(0.0, 0.0, rng)
+    assert not acc(0.0, 1.0, rng)              # frozen: a worse plan is refused
