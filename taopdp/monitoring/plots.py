@@ -83,7 +83,8 @@ def plot_calibration(cal: Calibration, path: str | Path) -> Path:
     ax.set_ylabel(f"network MAE of {cal.meta.get('quantity', 'flow')} (per interval)")
     ax.set_title(
         f"Information-loss curve ({cal.meta.get('edges', '?')} edges × "
-        f"{cal.meta.get('intervals', '?')} intervals); f(v) = fit / {cal.divisor():.3g}"
+        f"{cal.meta.get('intervals', '?')} intervals); f(v) = fit / {cal.divisor():.3g}",
+        pad=16,
     )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
