@@ -36,6 +36,8 @@ RC_EPS = 1e-6
 NG_SIZE = 8
 #: labels kept per vertex by the heuristic pricing
 HEURISTIC_WIDTH = 3
+#: DSSR rounds of the heuristic pricing before the exact one takes over
+HEURISTIC_ROUNDS = 3
 
 
 class OutOfTime(Exception):
@@ -96,7 +98,7 @@ class Pricer:
             mask[list(banned)] = False
         a = np.asarray(alpha)
         bound = CompletionBound(self.groups[mask], a[mask], self.beta[mask], self.dt[mask], net.bounds.limit)
-        labels = 0
+        labels = rounds = 0
         while True:
             ends, n = self._label(alpha, sigma, banned, bound, deadline, heuristic)
             labels += n
@@ -110,12 +112,13 @@ class Pricer:
                         columns.append((arcs, rc))
                 elif len(cycles) < max_columns:
                     cycles.append(rep)
-            if columns or not cycles or heuristic:
-                return Priced(columns, best, not heuristic, labels)
-            for cycle in cycles:                          # DSSR: forbid the repeats, price again
+            for cycle in cycles:                          # DSSR: forbid the repeats
                 for v, inner in cycle:
                     for u in inner:
                         self.ng[u] |= self.bit[v]
+            rounds += 1
+            if columns or not cycles or (heuristic and rounds >= HEURISTIC_ROUNDS):
+                return Priced(columns, best, not heuristic, labels)
 
     def _repeated(self, arcs: tuple[int, ...]) -> list[tuple[int, list[int]]] | None:
         """Repeated vertices of a path with the vertices strictly between two visits (None: elementary)."""
@@ -185,20 +188,21 @@ class Pricer:
                 if rp2 + (ub[g] if g < n_grid else 0.0) <= thr:
                     continue
                 mem2 = (mem & ng[j]) | bj | keep_v        # the previous vertex too: no i -> j -> i
-                bucket = buckets[j]
+                keep = buckets[j]
                 dominated = False
-                keep = []
-                for o in bucket:
-                    to, po = T[o], P[o]
-                    if to <= t2 and po >= rp2 and (heuristic or M[o] & ~mem2 == 0) and FIRST[o] <= first:
-                        dominated = True
-                        break
-                    if t2 <= to and rp2 >= po and (heuristic or mem2 & ~M[o] == 0) and first <= FIRST[o]:
+                kills = None
+                for o in keep:
+                    if T[o] <= t2:
+                        if P[o] >= rp2 and (heuristic or M[o] & ~mem2 == 0) and FIRST[o] <= first:
+                            dominated = True
+                            break
+                    elif rp2 >= P[o] and (heuristic or mem2 & ~M[o] == 0) and first <= FIRST[o]:
                         dead[o] = True
-                    else:
-                        keep.append(o)
+                        kills = True
                 if dominated:
                     continue
+                if kills:
+                    keep = [o for o in keep if not dead[o]]
                 if heuristic and len(keep) >= HEURISTIC_WIDTH:
                     worst = min(keep, key=P.__getitem__)
                     if P[worst] >= rp2:

@@ -33,6 +33,8 @@ if TYPE_CHECKING:
 INT_TOL = 1e-6
 #: absolute tolerance when comparing a bound with the incumbent
 OBJ_TOL = 1e-6
+#: share of the time limit kept for the final restricted MIP
+RESERVE = 0.1
 
 
 @dataclass
@@ -59,7 +61,9 @@ class BranchAndPrice:
 
     def __init__(self, data: ProblemData, deadline: float, gap: float) -> None:
         self.data = data
-        self.deadline = deadline
+        self.final_deadline = deadline
+        # the search stops early enough to leave a restricted MIP a share of the time limit
+        self.deadline = deadline - min(RESERVE * (deadline - time.perf_counter()), 10.0)
         self.gap = gap
         sharing = data.declaration.sharing
         self.pair_once, self.vertex_once = sharing.pair_once, sharing.vertex_once
@@ -84,9 +88,8 @@ class BranchAndPrice:
         self.root_bound: float | None = None
         self.mip_runs = 0
         self.pruned = -math.inf                     # largest bound of a node pruned by the gap
-        for g, c in enumerate(self.classes):
-            for arcs in self._initial_routes(c):
-                self._add_column(g, arcs)
+        for g, arcs in self._initial_routes():
+            self._add_column(g, arcs)
 
     # -- setup ---------------------------------------------------------------------------------
     def _classes(self) -> list[UavClass]:
@@ -119,25 +122,52 @@ class BranchAndPrice:
             c.pair_pos = np.array([pair_at.get(p, sentinel) for p in c.net.pair], dtype=np.int64)
             c.vertex_pos = np.array([vertex_at.get(h, sentinel) for h in c.net.head], dtype=np.int64)
 
-    def _initial_routes(self, c: UavClass) -> list[tuple[int, ...]]:
-        """The stay route of a closed tour, and a quickest s -> e path."""
-        net, b = c.net, c.net.bounds
-        routes: list[tuple[int, ...]] = []
-        if net.start == net.end:
-            routes.append(())
-            return routes
-        v, arcs, seen = net.start, [], {net.start}
-        while v != net.end:
-            cand = [a for a in net.out[v] if net.head[a] not in seen]
-            if not cand:
-                return routes
-            a = min(cand, key=lambda a: net.dt[a] + b.to_end[net.head[a]])
-            arcs.append(a)
-            v = net.head[a]
-            seen.add(v)
-        if net.route_cost(arcs)[1] <= b.limit:
-            routes.append(tuple(arcs))
-        return routes
+    def _initial_routes(self) -> list[tuple[int, tuple[int, ...]]]:
+        """One quickest route per UAV, each avoiding the pairs / vertices of the earlier ones
+        (eq. 5 / VERTEX_ONCE) when it can; the stay route of a closed tour."""
+        out, used_pairs, used_vertices = [], set(), set()
+        for g, c in enumerate(self.classes):
+            net = c.net
+            if net.start == net.end:
+                out.append((g, ()))
+                continue
+            for _ in c.uavs:
+                arcs = self._quickest(net, used_pairs, used_vertices) or self._quickest(net, set(), set())
+                if arcs is None:
+                    break
+                out.append((g, arcs))
+                if self.pair_once:
+                    used_pairs.update(net.pair[a] for a in arcs)
+                if self.vertex_once:
+                    used_vertices.update(net.head[a] for a in arcs[:-1])
+        return out
+
+    @staticmethod
+    def _quickest(net: PricingNetwork, pairs: set[int], vertices: set[int]) -> tuple[int, ...] | None:
+        """Quickest s -> e path avoiding ``pairs`` and ``vertices`` within the budget (Dijkstra)."""
+        dist, pred, heap = {net.start: 0.0}, {}, [(0.0, net.start)]
+        while heap:
+            d, v = heapq.heappop(heap)
+            if d > dist[v]:
+                continue
+            if v == net.end:
+                break
+            for a in net.out[v]:
+                j = net.head[a]
+                if net.pair[a] in pairs or (j in vertices and j != net.end):
+                    continue
+                nd = d + net.dt[a]
+                if nd < dist.get(j, math.inf):
+                    dist[j], pred[j] = nd, a
+                    heapq.heappush(heap, (nd, j))
+        if net.end not in pred:
+            return None
+        arcs, v = [], net.end
+        while v != net.start:
+            arcs.append(pred[v])
+            v = net.tail[pred[v]]
+        arcs.reverse()
+        return tuple(arcs) if net.route_cost(arcs)[1] <= net.bounds.limit else None
 
     def _add_column(self, g: int, arcs: tuple[int, ...]) -> Column | None:
         if (g, arcs) in self._seen:
@@ -198,6 +228,8 @@ class BranchAndPrice:
                     self._incumbent_mip(0.25 * self._left(), 5.0)
                     last_mip = self.nodes
         except OutOfTime:
+            self.deadline = self.final_deadline
+            self._incumbent_mip(self._left(), math.inf)
             pending = max((n.bound for n in open_), default=-math.inf)
             return False, max(self.best, pending, self._current)
         return True, max(self.best, self.pruned)
