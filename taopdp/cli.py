@@ -14,6 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from taopdp.cli_options import at_least, bounded, positive
 from taopdp.errors import TaopdpError
 
 #: Exit codes of every command (documented in the help and in docs/cli.md).
@@ -68,13 +69,16 @@ def solve(
         "--formulation", "-f", help="taop-dp, taop, otop-rv, top, top-dp (`taopdp formulations`); default "
                                     "taop-dp, or top for a TOP/OP benchmark file")] = None,
     backend: Annotated[str, typer.Option("--backend", "-b", help="highs, cpsat, enum, greedy, pyomo:NAME")] = "enum",
-    time_limit: Annotated[float | None, typer.Option(help="seconds")] = None,
-    gap: Annotated[float | None, typer.Option(help="relative MIP gap, e.g. 0.01")] = None,
-    threads: Annotated[int | None, typer.Option(help="solver threads")] = None,
-    seed: Annotated[int, typer.Option(help="random seed")] = 0,
-    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]")] = 0.8,
+    time_limit: Annotated[float | None, typer.Option(help="seconds", callback=positive("s"))] = None,
+    gap: Annotated[float | None, typer.Option(help="relative MIP gap, e.g. 0.01",
+                                              callback=at_least(0, "relative MIP gap, e.g. 0.01"))] = None,
+    threads: Annotated[int | None, typer.Option(help="solver threads", callback=at_least(1, "solver threads"))] = None,
+    seed: Annotated[int, typer.Option(help="random seed", callback=at_least(0, "random seed"))] = 0,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]",
+                                        callback=bounded(0, 1, "OTOP-RV exponent, eq. 16", lo_open=True))] = 0.8,
     decay: Annotated[float | None, typer.Option(help="TOP/OP benchmark file: decay constant c in seconds "
-                                                     "(top-dp; default its time budget)")] = None,
+                                                     "(top-dp; default its time budget)",
+                                                     callback=positive("s"))] = None,
     model_variant: Annotated[str, typer.Option(help="MILP backends: as-written or strengthened")] = "as-written",
     export_model: Annotated[Path | None, typer.Option(help="write the MILP as .lp or .mps")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o",
@@ -182,12 +186,14 @@ def compare(
     formulations: Annotated[str, typer.Option(help="comma-separated formulation names (default: the natural "
                                                    "one of the file)")] = "",
     backends: Annotated[str, typer.Option(help="comma-separated backend names")] = "enum,cpsat,highs,greedy",
-    time_limit: Annotated[float | None, typer.Option(help="seconds per solve")] = None,
-    threads: Annotated[int | None, typer.Option(help="solver threads")] = None,
-    seed: Annotated[int, typer.Option(help="random seed")] = 0,
+    time_limit: Annotated[float | None, typer.Option(help="seconds per solve", callback=positive("s"))] = None,
+    threads: Annotated[int | None, typer.Option(help="solver threads", callback=at_least(1, "solver threads"))] = None,
+    seed: Annotated[int, typer.Option(help="random seed", callback=at_least(0, "random seed"))] = 0,
     model_variant: Annotated[str, typer.Option(help="MILP backends: as-written or strengthened")] = "strengthened",
-    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]")] = 0.8,
-    decay: Annotated[float | None, typer.Option(help="TOP/OP benchmark file: decay constant c, s")] = None,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta (eq. 16), in (0, 1]",
+                                        callback=bounded(0, 1, "OTOP-RV exponent, eq. 16", lo_open=True))] = 0.8,
+    decay: Annotated[float | None, typer.Option(help="TOP/OP benchmark file: decay constant c, s",
+                                                callback=positive("s"))] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="also write the table: .csv or .json "
                                                                        "('-': JSON on standard output)")] = None,
 ) -> None:
@@ -247,7 +253,8 @@ def compare(
 def convert(
     source: Annotated[Path, typer.Argument(help="a Chao TOP / Tsiligirides OP benchmark file, or instance JSON")],
     output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write ('-': standard output)")],
-    decay: Annotated[float | None, typer.Option(help="decay constant c in seconds (default: the time budget)")]
+    decay: Annotated[float | None, typer.Option(help="decay constant c in seconds (default: the time budget)",
+                                                callback=positive("s"))]
     = None,
 ) -> None:
     """Write a benchmark file as taopdp instance JSON (format detected from the content)."""
@@ -269,7 +276,8 @@ def verify(
     instance: Annotated[Path, typer.Argument(help=INSTANCE_HELP)],
     result: Annotated[Path, typer.Argument(help="result JSON written by `taopdp solve --output`")],
     formulation: Annotated[str | None, typer.Option(help="override the result's formulation")] = None,
-    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta")] = 0.8,
+    beta: Annotated[float, typer.Option(help="OTOP-RV exponent beta",
+                                        callback=bounded(0, 1, "OTOP-RV exponent, eq. 16", lo_open=True))] = 0.8,
 ) -> None:
     """Check a plan independently of any backend; exit 1 and list every violation if infeasible."""
     from taopdp.library import resolve
@@ -292,13 +300,15 @@ def import_tntp(
     folder: Annotated[Path, typer.Argument(help="TNTP network folder (*_net.tntp + node coordinates)")],
     output: Annotated[Path, typer.Option("--output", "-o", help="instance JSON to write ('-': standard output)")],
     uavs: Annotated[str, typer.Option(help="'auto' or START:END pairs, e.g. '4:22,22:4'")] = "auto",
-    n_uavs: Annotated[int, typer.Option(help="number of UAVs when --uavs auto")] = 2,
+    n_uavs: Annotated[int, typer.Option(help="number of UAVs when --uavs auto", callback=at_least(1, "UAVs"))] = 2,
     reach: Annotated[float, typer.Option(help="--uavs auto: start and end at most this fraction of the range "
-                                               "speed × budget apart")] = 0.75,
-    speed: Annotated[float, typer.Option(help="UAV speed, m/s")] = 1000.0 / 60.0,
-    budget: Annotated[float, typer.Option(help="flight budget T, s")] = 1800.0,
-    decay: Annotated[float, typer.Option(help="decay constant c, s")] = 900.0,
-    weight: Annotated[float, typer.Option(help="weight of every edge")] = 1.0,
+                                               "speed × budget apart",
+        callback=bounded(0, 1, "fraction of speed × budget", lo_open=True))] = 0.75,
+    speed: Annotated[float, typer.Option(help="UAV speed, m/s", callback=positive("m/s"))] = 1000.0 / 60.0,
+    budget: Annotated[float, typer.Option(help="flight budget T, s", callback=positive("s"))] = 1800.0,
+    decay: Annotated[float, typer.Option(help="decay constant c, s", callback=positive("s"))] = 900.0,
+    weight: Annotated[float, typer.Option(help="weight of every edge",
+                                          callback=at_least(0, "weight of an edge"))] = 1.0,
     crs: Annotated[str | None, typer.Option(help="override: lonlat or xy")] = None,
     coord_unit: Annotated[str | None, typer.Option(help="override: unit of xy coordinates (m, km, ft, mi)")] = None,
     lengths: Annotated[str, typer.Option(help="coords (distance of end nodes) or tntp (length column)")] = "coords",
@@ -397,19 +407,63 @@ def _register_subcommands() -> None:
             mod.register(app)
 
 
-_register_subcommands()
+try:
+    _register_subcommands()
+except KeyboardInterrupt:  # Ctrl-C while the subcommands import (pandas, ...): as in main()
+    Console(stderr=True).print("interrupted", markup=False)
+    sys.exit(EXIT_INTERRUPTED)
 
 
 def main() -> None:
-    """Console entry point: one-line errors with exit code 2 for user errors."""
+    """Console entry point: exit codes :data:`EXIT_OK` … :data:`EXIT_INTERRUPTED` (see the app's help).
+
+    A :class:`TaopdpError` is one line ``error: ...`` with exit 2. Ctrl-C (:class:`KeyboardInterrupt`,
+    which Typer turns into a silent exit 130) is one line ``interrupted`` with exit 130. Once the exit
+    code is decided, a late Ctrl-C (while the interpreter shuts down) is ignored: it would kill the
+    process by SIGINT with a traceback instead of the code already chosen.
+    """
     try:
         app()
     except TaopdpError as exc:
+        _decided()
         Console(stderr=True).print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         sys.exit(EXIT_BAD_INPUT)
     except KeyboardInterrupt:
-        Console(stderr=True).print("interrupted", markup=False)
-        sys.exit(EXIT_INTERRUPTED)
+        import traceback; traceback.print_exc()
+        _interrupted()
+    except SystemExit as exc:
+        if exc.code == EXIT_INTERRUPTED and _caused_by_interrupt(exc):
+            import traceback; traceback.print_exc()
+            _interrupted()
+        _decided()
+        raise
+
+
+def _interrupted() -> None:
+    _decided()
+    Console(stderr=True).print("interrupted", markup=False)
+    sys.exit(EXIT_INTERRUPTED)
+
+
+def _decided() -> None:
+    """Ignore SIGINT from now on, when this process is the ``taopdp`` program (not a test calling main)."""
+    import signal
+
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    if (spec is not None and spec.name == "taopdp.__main__") or Path(sys.argv[0]).name == "taopdp":
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    """Whether a :class:`KeyboardInterrupt` is in the cause/context chain of ``exc``."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
 
 
 if __name__ == "__main__":

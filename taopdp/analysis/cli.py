@@ -8,6 +8,8 @@ from typing import Annotated
 
 import typer
 
+from taopdp.cli_options import at_least
+
 DEFAULT_DATASET = "instances/groundtruth/sioux-daily-24h.npz"
 DEFAULT_INSTANCE = "sioux-gv"
 PAPER_POLICIES = "ours,linear,noinfo,otop-rv,otop-rv@100"
@@ -20,11 +22,13 @@ def mfd_cmd(
                                                "name (`taopdp instances`)")] = DEFAULT_INSTANCE,
     policies: Annotated[str, typer.Option(help="comma list, NAME or NAME@COVERAGE% "
                                                "(default: the paper's five)")] = PAPER_POLICIES,
-    flights: Annotated[int, typer.Option(help="GV legs (paper: 48 = 24 h)")] = 48,
+    flights: Annotated[int, typer.Option(help="GV legs (paper: 48 = 24 h)", callback=at_least(1, "GV legs"))] = 48,
     start_min: Annotated[float, typer.Option("--start-min", help="run start, minutes since the dataset's "
-                                                                 "first interval")] = 0.0,
-    skip_hours: Annotated[float, typer.Option(help="hours left out at the start (paper: 2)")] = 2.0,
-    seed: Annotated[int, typer.Option(help="seed (coverage subset, backend)")] = 0,
+                                                                 "first interval",
+                                                                 callback=at_least(0, "minutes"))] = 0.0,
+    skip_hours: Annotated[float, typer.Option(help="hours left out at the start (paper: 2)",
+                                              callback=at_least(0, "h"))] = 2.0,
+    seed: Annotated[int, typer.Option(help="seed (coverage subset, backend)", callback=at_least(0, "seed"))] = 0,
     backend: Annotated[str, typer.Option("--backend", "-b", help="enum, cpsat, highs, greedy")] = "enum",
     output: Annotated[Path, typer.Option("--output", "-o", help="output directory (written only when every "
                                                                 "run finished)")] = Path("results/mfd"),

@@ -10,6 +10,8 @@ from typing import Annotated
 
 import typer
 
+from taopdp.cli_options import at_least, positive
+
 
 def experiment_cmd(
     spec: Annotated[Path | None, typer.Argument(help="grid spec (TOML), e.g. experiments/static.toml")] = (
@@ -20,12 +22,16 @@ def experiment_cmd(
     name: Annotated[str | None, typer.Option(help="grid name (default output: results/NAME, or "
                                                   "results/NAME/SETTINGS-HASH when flags change the "
                                                   "spec's settings)")] = None,
-    flights: Annotated[int | None, typer.Option(help="GV legs per run (paper: 20)")] = None,
-    scenarios: Annotated[int | None, typer.Option(help="number of scenarios")] = None,
+    flights: Annotated[int | None, typer.Option(help="GV legs per run (paper: 20)",
+                                                callback=at_least(1, "GV legs"))] = None,
+    scenarios: Annotated[int | None, typer.Option(help="number of scenarios",
+                                                  callback=at_least(1, "scenarios"))] = None,
     spacing_min: Annotated[float | None, typer.Option("--spacing-min", help="minutes between scenario "
-                                                                            "starts")] = None,
+                                                                            "starts",
+                                                                            callback=positive("minutes"))] = None,
     first_min: Annotated[float | None, typer.Option("--first-min", help="start of the first scenario, "
-                                                                        "minutes")] = None,
+                                                                        "minutes",
+                                                                        callback=at_least(0, "minutes"))] = None,
     policies: Annotated[str | None, typer.Option(help="comma list: ours,linear,noinfo,otop-rv")] = None,
     coverages: Annotated[str | None, typer.Option(help="comma list of percentages: 0,25,50,75,100")] = None,
     seeds: Annotated[str | None, typer.Option(help="comma list of seeds")] = None,
@@ -39,7 +45,8 @@ def experiment_cmd(
                                              "in OUTPUT (e.g. the shipped results/NAME)")] = False,
     fresh: Annotated[bool, typer.Option(help="delete the cache first (repeat every run)")] = False,
     scheduler: Annotated[str | None, typer.Option(help="address of a running Dask scheduler")] = None,
-    workers: Annotated[int | None, typer.Option(help="LocalCluster workers (default: cores)")] = None,
+    workers: Annotated[int | None, typer.Option(help="LocalCluster workers (default: cores)",
+                                                callback=at_least(1, "workers"))] = None,
     serial: Annotated[bool, typer.Option(help="no Dask: run here one after the other")] = False,
     figures: Annotated[bool, typer.Option(help="write the PNG figures")] = True,
     dry_run: Annotated[bool, typer.Option(help="print the grid and how many runs are cached")] = False,

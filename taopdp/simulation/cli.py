@@ -7,6 +7,7 @@ from pathlib import Path
 
 import typer
 
+from taopdp.cli_options import at_least, positive
 from taopdp.errors import TaopdpError
 
 #: Help of the instance arguments (a path, or a name that :func:`taopdp.library.resolve` finds).
@@ -25,7 +26,7 @@ def build_network_cmd(
     output: Path = typer.Option(Path("sumo-net"), "--output", "-o", help="Output directory."),
     trips: Path | None = typer.Option(None, "--trips", help="TNTP OD matrix for the signal splits "
                                       "(default: Sioux Falls)."),
-    speed: float = typer.Option(50 / 3.6, "--speed", help="Speed limit on every edge, m/s."),
+    speed: float = typer.Option(50 / 3.6, "--speed", help="Speed limit on every edge, m/s.", callback=positive("m/s")),
 ) -> None:
     """Build the SUMO network (netconvert) with split-phase fixed-time signals."""
     from taopdp.instance import load_instance
@@ -43,20 +44,21 @@ def build_network_cmd(
 @app.command("run")
 def run_cmd(
     instance: str = typer.Argument(..., help=INSTANCE_HELP),
-    hours: float = typer.Option(..., "--hours", help="Recorded hours (after the warm-up)."),
+    hours: float = typer.Option(..., "--hours", help="Recorded hours (after the warm-up).", callback=positive("h")),
     demand: str = typer.Option("static", "--demand", help="static | daily"),
-    seed: int = typer.Option(1, "--seed"),
+    seed: int = typer.Option(1, "--seed", callback=at_least(0, "seed")),
     output: Path = typer.Option(..., "--output", "-o", help="Dataset file (.npz)."),
-    scale: float = typer.Option(0.02, "--scale", help="Share of the TNTP OD matrix per hour."),
-    warmup_hours: float = typer.Option(2.0, "--warmup-hours"),
+    scale: float = typer.Option(0.02, "--scale", help="Share of the TNTP OD matrix per hour.",
+                                callback=positive("share of the OD matrix per hour")),
+    warmup_hours: float = typer.Option(2.0, "--warmup-hours", callback=at_least(0, "h")),
     resume: bool = typer.Option(False, "--resume", help="Continue from the last checkpoint in the work dir."),
     dua_iterations: int = typer.Option(8, "--dua-iterations", help="duaIterate iterations (0 = free-flow "
-                                       "shortest paths)."),
-    dua_window_hours: float = typer.Option(2.0, "--dua-window-hours"),
+                                       "shortest paths).", callback=at_least(0, "iterations")),
+    dua_window_hours: float = typer.Option(2.0, "--dua-window-hours", callback=positive("h")),
     checkpoint_hours: float = typer.Option(10.0, "--checkpoint-hours", help="Save SUMO state every N "
-                                           "simulated hours."),
-    rerouting_period: float = typer.Option(300.0, "--rerouting-period"),
-    speed: float = typer.Option(50 / 3.6, "--speed"),
+                                           "simulated hours.", callback=positive("h")),
+    rerouting_period: float = typer.Option(300.0, "--rerouting-period", callback=positive("s")),
+    speed: float = typer.Option(50 / 3.6, "--speed", callback=positive("m/s")),
     trips: str | None = typer.Option(None, "--od-file", help="TNTP OD matrix (default: Sioux Falls)."),
     profile: str | None = typer.Option(None, "--profile-file", help="Daily profile CSV (hour,factor)."),
     workdir: str | None = typer.Option(None, "--workdir", help="Work directory (default OUTPUT.work)."),
