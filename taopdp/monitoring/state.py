@@ -101,6 +101,9 @@ class MonitoringState:
             flight_duration=setup.period,
             data_interval=setup.interval,
             flight=flight,
+            estimate=estimate_now,
+            observed=self.ever.copy(),
+            covered=setup.covered,
         )
 
     def estimate(self) -> np.ndarray:

@@ -22,6 +22,9 @@ POLICIES: dict[str, str] = {
     "linear": "taopdp.monitoring.policies.linear:LinearInfo",
     "noinfo": "taopdp.monitoring.policies.noinfo:NoInfo",
     "otop-rv": "taopdp.monitoring.policies.otop_rv:OtopRVBaseline",
+    "linear-d2": "taopdp.monitoring.policies.linear_d2:LinearInfoD2",
+    "expected-error": "taopdp.monitoring.policies.expected_error:ExpectedError",
+    "info-gain": "taopdp.monitoring.policies.info_gain:InfoGain",
 }
 
 

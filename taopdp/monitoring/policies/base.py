@@ -27,6 +27,14 @@ class WeightInputs:
         Δt of the ground truth in seconds (600).
     flight
         0-based index of the flight (segment) about to be planned.
+    estimate
+        Current estimate of each edge's flow (latest observation, else historical average, else
+        0), or ``None`` when the caller does not provide it.
+    observed
+        Bool: the edge has been observed at least once (fixed sensors included); ``None`` when
+        not provided.
+    covered
+        Bool: the edge has a historical average (coverage); ``None`` when not provided.
     """
 
     demand: np.ndarray
@@ -35,6 +43,9 @@ class WeightInputs:
     flight_duration: float
     data_interval: float
     flight: int
+    estimate: np.ndarray | None = None
+    observed: np.ndarray | None = None
+    covered: np.ndarray | None = None
 
 
 class Policy(ABC):
