@@ -10,7 +10,7 @@ ground-truth dataset, and every run of the grid lasts ``flights`` GV legs. The s
     flights = 20
     policies = ["ours", "linear", "noinfo", "otop-rv"]
     coverages = [0, 25, 50, 75, 100]               # percent of edges with historical averages
-    seeds = [0]
+    seeds = [0]                                    # coverage subsets (one run per seed at 0/100 %)
     backends = ["enum"]
 
     [scenarios]                                    # count, spacing and first start, in minutes
@@ -20,6 +20,9 @@ ground-truth dataset, and every run of the grid lasts ``flights`` GV legs. The s
 
     [policy_params.ours]                           # optional, passed to the policy constructor
     curve = "paper"
+
+    [policy_coverages]                             # optional: a policy at a subset of the coverages
+    info-gain = [0, 100]
 
     [paper]                                        # optional reference table (mean MAE per coverage)
     ours = [4.908, 4.718, 4.490, 4.381, 4.123]
@@ -41,7 +44,9 @@ class SpecError(TaopdpError):
 
 
 #: Column labels of the paper's Tables II/III, in the paper's order.
-POLICY_LABELS = {"ours": "Our Model", "linear": "Linear Info", "noinfo": "No Info", "otop-rv": "OTOP-RV"}
+POLICY_LABELS = {"ours": "Our Model", "linear": "Linear Info", "noinfo": "No Info", "otop-rv": "OTOP-RV",
+                 "linear-d2": "Linear Info (D²)", "expected-error": "Expected Error",
+                 "info-gain": "Info Gain"}
 
 
 @dataclass(frozen=True)
@@ -86,6 +91,8 @@ class GridSpec:
     policy_params: dict[str, dict[str, Any]] = field(default_factory=dict)
     paper: dict[str, tuple[float, ...]] = field(default_factory=dict)
     description: str = ""
+    #: optional: policy -> the coverages (fractions) it runs at (default: all of ``coverages``)
+    policy_coverages: dict[str, tuple[float, ...]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if isinstance(self.flights, bool) or not isinstance(self.flights, int) or self.flights < 1:
@@ -105,15 +112,35 @@ class GridSpec:
         for s in self.scenarios:
             if not (math.isfinite(s.start) and s.start >= 0):
                 raise SpecError(f"scenario {s.name!r}: start must be >= 0 s, got {s.start!r}")
+        for pol, covs in self.policy_coverages.items():
+            if pol not in self.policies:
+                raise SpecError(f"policy_coverages.{pol}: not one of the grid's policies {list(self.policies)}")
+            extra = [c for c in covs if c not in self.coverages]
+            if extra or not covs:
+                raise SpecError(f"policy_coverages.{pol}: needs a non-empty subset of the coverages, "
+                                f"got {[100 * c for c in covs]}")
         for pol in self.paper:
             if len(self.paper[pol]) != len(self.coverages):
                 raise SpecError(f"paper.{pol}: needs one value per coverage ({len(self.coverages)}), "
                                 f"got {len(self.paper[pol])}")
 
+    def seeds_for(self, coverage: float) -> tuple[int, ...]:
+        """Seeds run at ``coverage``: all of them, except at 0 % and 100 %, where the coverage
+        subset does not depend on the seed and only the first seed runs (the others would repeat
+        the same run and count it several times in the statistics), unless the backends are not
+        deterministic (anything but ``enum``)."""
+        if coverage in (0.0, 1.0) and all(b == "enum" for b in self.backends):
+            return self.seeds[:1]
+        return self.seeds
+
+    def coverages_for(self, policy: str) -> tuple[float, ...]:
+        """Coverages ``policy`` runs at (``policy_coverages``, else all)."""
+        return tuple(c for c in self.coverages if c in self.policy_coverages.get(policy, self.coverages))
+
     @property
     def n_runs(self) -> int:
-        return (len(self.scenarios) * len(self.policies) * len(self.coverages) * len(self.seeds)
-                * len(self.backends))
+        per_pol = sum(len(self.seeds_for(c)) for p in self.policies for c in self.coverages_for(p))
+        return len(self.scenarios) * per_pol * len(self.backends)
 
     def runs(self) -> list[RunSpec]:
         """The grid's runs, scenario-major (the order of the results table)."""
@@ -121,15 +148,21 @@ class GridSpec:
         for sc in self.scenarios:
             for pol in self.policies:
                 params = tuple(sorted(self.policy_params.get(pol, {}).items()))
-                for cov in self.coverages:
-                    for seed in self.seeds:
+                for cov in self.coverages_for(pol):
+                    for seed in self.seeds_for(cov):
                         for be in self.backends:
                             out.append(RunSpec(sc.name, sc.start, pol, cov, seed, be, self.flights, params))
         return out
 
     def with_overrides(self, **kw: Any) -> GridSpec:
-        """This spec with the non-``None`` keyword values replaced (CLI flags over the file)."""
-        return replace(self, **{k: v for k, v in kw.items() if v is not None})
+        """This spec with the non-``None`` keyword values replaced (CLI flags over the file);
+        ``policy_coverages`` keeps the policies and coverages that remain."""
+        kw = {k: v for k, v in kw.items() if v is not None}
+        if "policy_coverages" not in kw:
+            pols, covs = kw.get("policies", self.policies), kw.get("coverages", self.coverages)
+            pc = {p: tuple(c for c in cs if c in covs) for p, cs in self.policy_coverages.items() if p in pols}
+            kw["policy_coverages"] = {p: cs for p, cs in pc.items() if cs}
+        return replace(self, **kw)
 
 
 def scenario_starts(count: int, spacing: float, first: float = 0.0) -> tuple[Scenario, ...]:
@@ -147,7 +180,7 @@ def scenario_starts(count: int, spacing: float, first: float = 0.0) -> tuple[Sce
 # ---------------------------------------------------------------------------------------------
 
 _TOP = ("name", "description", "instance", "dataset", "flights", "policies", "coverages", "seeds",
-        "backends", "scenarios", "policy_params", "paper")
+        "backends", "scenarios", "policy_params", "paper", "policy_coverages")
 
 
 def load_spec(path: str | Path) -> GridSpec:
@@ -178,11 +211,15 @@ CURVE_PRESETS = ("paper", "linear", "none")
 
 
 def _resolve_curve(params: dict[str, Any], base: Path | None) -> dict[str, Any]:
-    """A calibration file named by ``curve`` is, like ``instance``, relative to the spec file."""
+    """A calibration file named by ``curve`` (or an error model named by ``model``) is, like
+    ``instance``, relative to the spec file."""
     curve = params.get("curve")
     if isinstance(curve, str) and curve not in CURVE_PRESETS:
         path, sep, fit = curve.partition(":")
         params["curve"] = _resolve(path, base) + sep + fit
+    model = params.get("model")  # expected-error: a calibrated error model file
+    if isinstance(model, str):
+        params["model"] = _resolve(model, base)
     return params
 
 
@@ -251,6 +288,11 @@ def spec_from_dict(data: dict[str, Any], base: Path | None = None) -> GridSpec:
         if not isinstance(vals, list) or not all(isinstance(x, (int, float)) for x in vals):
             raise SpecError(f"paper.{pol}: expected a list of numbers")
         paper_t[pol] = tuple(float(x) for x in vals)
+    pc = data.get("policy_coverages", {})
+    if not isinstance(pc, dict) or not all(
+            isinstance(v, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+            for v in pc.values()):
+        raise SpecError("policy_coverages: expected a table of policy = [percentages]")
     description = data.get("description", "")
     if not isinstance(description, str):
         raise SpecError("description: expected a string")
@@ -267,6 +309,7 @@ def spec_from_dict(data: dict[str, Any], base: Path | None = None) -> GridSpec:
         policy_params={k: _resolve_curve(dict(v), base) for k, v in pp.items()},
         paper=paper_t,
         description=description,
+        policy_coverages={k: tuple(float(c) / 100.0 for c in v) for k, v in pc.items()},
     )
 
 
