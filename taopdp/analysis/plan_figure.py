@@ -61,7 +61,7 @@ def plot_plan(instance: Instance, result: Result, path: str | Path) -> Path:
         for nid, (x, y) in xy.items():
             ax.text(x, y, str(nid), fontsize=5.5, ha="center", va="center", zorder=4)
     uav_ids = [u.id for u in instance.uavs]
-    handles = []
+    handles: list = []
     profit = {r.uav: r.profit for r in result.routes}
     for route in result.plan.routes if result.plan else ():
         k = uav_ids.index(route.uav) if route.uav in uav_ids else len(handles)
