@@ -194,16 +194,16 @@ def run_cmd(
     check_output_paths(output, plots=plots)  # before any work: a wrong path fails in one line
     parse_flight_selection(plot_flights, None)  # syntax checked now, the range once flights is known
     events, observations, fixed = (), (), [s for s in fixed_sensors.split(",") if s.strip()]
-    instance = resolve(instance)
-    if is_scenario_file(instance):
-        sc = load_scenario(instance)
+    source = resolve(instance)
+    if is_scenario_file(source):
+        sc = load_scenario(source)
         inst = sc.instance
         events, observations = sc.events, sc.observations
         fixed = list(sc.fixed_sensors) + [f for f in fixed if f not in sc.fixed_sensors]
         flights = flights if flights is not None else sc.flights
         start = start if start is not None else sc.start
     else:
-        inst = load_instance(instance)
+        inst = load_instance(source)
     flights = 20 if flights is None else flights
     start = 0.0 if start is None else start
     if decay is not None:
