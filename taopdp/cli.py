@@ -407,51 +407,38 @@ def _register_subcommands() -> None:
             mod.register(app)
 
 
-try:
-    _register_subcommands()
-except KeyboardInterrupt:  # Ctrl-C while the subcommands import (pandas, ...): as in main()
-    Console(stderr=True).print("interrupted", markup=False)
-    sys.exit(EXIT_INTERRUPTED)
+def _is_program() -> bool:
+    """Whether this process is the ``taopdp`` program (not a test or notebook calling :func:`main`)."""
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    return (spec is not None and spec.name == "taopdp.__main__") or Path(sys.argv[0]).name == "taopdp"
 
 
-def main() -> None:
-    """Console entry point: exit codes :data:`EXIT_OK` … :data:`EXIT_INTERRUPTED` (see the app's help).
+def _decided() -> bool:
+    """The exit code is chosen: ignore SIGINT from now on (in the program); True in the program."""
+    import signal
 
-    A :class:`TaopdpError` is one line ``error: ...`` with exit 2. Ctrl-C (:class:`KeyboardInterrupt`,
-    which Typer turns into a silent exit 130) is one line ``interrupted`` with exit 130. Once the exit
-    code is decided, a late Ctrl-C (while the interpreter shuts down) is ignored: it would kill the
-    process by SIGINT with a traceback instead of the code already chosen.
-    """
-    try:
-        app()
-    except TaopdpError as exc:
-        _decided()
-        Console(stderr=True).print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        sys.exit(EXIT_BAD_INPUT)
-    except KeyboardInterrupt:
-        import traceback; traceback.print_exc()
-        _interrupted()
-    except SystemExit as exc:
-        if exc.code == EXIT_INTERRUPTED and _caused_by_interrupt(exc):
-            import traceback; traceback.print_exc()
-            _interrupted()
-        _decided()
-        raise
+    program = _is_program()
+    if program:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return program
 
 
 def _interrupted() -> None:
-    _decided()
+    """One line ``interrupted``, exit 130."""
+    program = _decided()
     Console(stderr=True).print("interrupted", markup=False)
+    if program:
+        # CPython marks a KeyboardInterrupt raised inside eval() of a string (Typer evaluates the
+        # commands' annotations so) as unhandled and then kills itself by SIGINT at exit whatever
+        # the exit code: run the exit handlers and end here with 130.
+        import atexit
+        import os
+
+        atexit._run_exitfuncs()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(EXIT_INTERRUPTED)
     sys.exit(EXIT_INTERRUPTED)
-
-
-def _decided() -> None:
-    """Ignore SIGINT from now on, when this process is the ``taopdp`` program (not a test calling main)."""
-    import signal
-
-    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
-    if (spec is not None and spec.name == "taopdp.__main__") or Path(sys.argv[0]).name == "taopdp":
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _caused_by_interrupt(exc: BaseException) -> bool:
@@ -464,6 +451,35 @@ def _caused_by_interrupt(exc: BaseException) -> bool:
         seen.add(id(e))
         e = e.__cause__ or e.__context__
     return False
+
+
+try:
+    _register_subcommands()
+except KeyboardInterrupt:  # Ctrl-C while the subcommands import (pandas, ...): as in main()
+    _interrupted()
+
+
+def main() -> None:
+    """Console entry point: exit codes :data:`EXIT_OK` … :data:`EXIT_INTERRUPTED` (see the app's help).
+
+    A :class:`TaopdpError` is one line ``error: ...`` with exit 2. Ctrl-C (:class:`KeyboardInterrupt`,
+    which Typer turns into a silent exit 130) is one line ``interrupted`` with exit 130. Once the exit
+    code is decided a late Ctrl-C (while the interpreter shuts down) is ignored: it would end the
+    process by SIGINT, with a traceback, instead of the code already chosen.
+    """
+    try:
+        app()
+    except TaopdpError as exc:
+        _decided()
+        Console(stderr=True).print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        _interrupted()
+    except SystemExit as exc:
+        if exc.code == EXIT_INTERRUPTED and _caused_by_interrupt(exc):
+            _interrupted()
+        _decided()
+        raise
 
 
 if __name__ == "__main__":
