@@ -70,3 +70,27 @@ def positive(unit: str = "") -> Callable[..., Any]:
 def at_least(lo: float, unit: str = "") -> Callable[..., Any]:
     """Callback: finite and >= ``lo``."""
     return bounded(lo, None, unit)
+
+
+def percentages(*, many: bool = False) -> Callable[..., Any]:
+    """Callback for a percentage option given as text (``"50"``, ``"50%"``; with ``many`` a comma
+    list such as ``"0,25,50"``): each value must be a number in [0, 100] %. The text is returned
+    unchanged (the command parses it)."""
+
+    def check(ctx: Any, param: Any, value: Any) -> Any:
+        if value is None or getattr(ctx, "resilient_parsing", False):
+            return value
+        items = [x.strip() for x in str(value).split(",")] if many else [str(value).strip()]
+        for item in items:
+            if many and not item:
+                continue
+            try:
+                v = float(item.rstrip("%"))
+            except ValueError:
+                raise OptionError(f"{_name(param)} must be {'percentages' if many else 'a percentage'} in "
+                                  f"[0, 100] %, got {value!r}") from None
+            if not (math.isfinite(v) and 0 <= v <= 100):
+                raise OptionError(f"{_name(param)} must be in [0, 100] %, got {item!r}")
+        return value
+
+    return check
