@@ -462,7 +462,8 @@ except KeyboardInterrupt:  # Ctrl-C while the subcommands import (pandas, ...): 
 def main() -> None:
     """Console entry point: exit codes :data:`EXIT_OK` … :data:`EXIT_INTERRUPTED` (see the app's help).
 
-    A :class:`TaopdpError` is one line ``error: ...`` with exit 2. Ctrl-C (:class:`KeyboardInterrupt`,
+    A :class:`TaopdpError` is one line ``error: ...`` with exit 2 (or its ``exit_code``: 1 for a
+    failed flight of ``run``, :class:`~taopdp.monitoring.errors.FlightError`). Ctrl-C (:class:`KeyboardInterrupt`,
     which Typer turns into a silent exit 130) is one line ``interrupted`` with exit 130. Once the exit
     code is decided a late Ctrl-C (while the interpreter shuts down) is ignored: it would end the
     process by SIGINT, with a traceback, instead of the code already chosen.
@@ -472,7 +473,8 @@ def main() -> None:
     except TaopdpError as exc:
         _decided()
         Console(stderr=True).print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        sys.exit(EXIT_BAD_INPUT)
+        # bad input unless the error says otherwise (a failed flight of `run`: EXIT_VIOLATION)
+        sys.exit(getattr(exc, "exit_code", EXIT_BAD_INPUT))
     except KeyboardInterrupt:
         _interrupted()
     except SystemExit as exc:

@@ -36,7 +36,7 @@ from taopdp.backends import get_backend
 from taopdp.checkpoint import Checkpoint
 from taopdp.errors import TaopdpError
 from taopdp.instance import Instance
-from taopdp.monitoring.errors import CheckpointError, RunError
+from taopdp.monitoring.errors import CheckpointError, FlightError, RunError
 from taopdp.monitoring.flight import fly
 from taopdp.monitoring.metrics import mae_tables, window_mae
 from taopdp.monitoring.policies import Policy, get_policy
@@ -46,7 +46,7 @@ from taopdp.monitoring.scenario import ExternalObservation
 from taopdp.monitoring.setup import RunSetup
 from taopdp.monitoring.state import MonitoringState
 from taopdp.monitoring.tasks import UavTask, flight_instance, leg_tasks, tasks_after_change
-from taopdp.plan import Plan, SolutionStatus, SolveOptions
+from taopdp.plan import Plan, SolutionStatus, SolveOptions, TerminationCondition
 from taopdp.simulation.dataset import GroundTruth
 
 log = logging.getLogger("taopdp.monitoring")
@@ -239,19 +239,30 @@ def _replayed_plan(
 def _solve(
     setup: RunSetup, inst_h: Instance, idx: int, leg: int, segment: int
 ) -> tuple[Plan, dict[str, Any], float | None]:
-    """Step 1: solve the policy's formulation for flight ``idx`` with the run's backend."""
+    """Step 1: solve the policy's formulation for flight ``idx`` with the run's backend.
+
+    A :class:`KeyboardInterrupt` of the solve propagates (nothing is recorded). The flight fails
+    (:class:`FlightError`, not recorded) when the backend raises, returns no plan, or stops with
+    ``ERROR`` (an interrupted or broken solve is never flown); ``TIME_LIMIT`` with a plan is a
+    flight (the limit was the user's).
+    """
     be = setup.backend
     try:
         res = be.solve(inst_h, setup.formulation, setup.options)
     except TaopdpError:
         raise
     except (ValueError, RuntimeError) as exc:
-        raise RunError(f"flight {idx}: backend {be.name!r} failed: {exc}") from exc
+        raise FlightError(f"flight {idx}: backend {be.name!r} failed: {exc}") from exc
     if res.plan is None or res.status is SolutionStatus.NO_SOLUTION:
         detail = "; ".join(f"{u.id}: {u.start}->{u.end} within {u.budget:.1f} s" for u in inst_h.uavs)
-        raise RunError(
+        raise FlightError(
             f"flight {idx} (leg {leg}, segment {segment}): backend {be.name!r} found no plan "
-            f"({res.termination.value}; {detail}). A new rendezvous may be out of reach."
+            f"({res.termination.value}; {detail}). A new rendezvous may be out of reach, or the time limit too short."
+        )
+    if res.termination is TerminationCondition.ERROR:
+        raise FlightError(
+            f"flight {idx} (leg {leg}, segment {segment}): backend {be.name!r} stopped with an error"
+            + (f" ({res.message})" if res.message else "")
         )
     return res.plan, _solver_stats(res), res.objective
 

@@ -25,4 +25,16 @@ class RunError(TaopdpError):
     """A flight could not be planned (e.g. a new rendezvous is out of reach of the remaining budget)."""
 
 
-__all__ = ["CheckpointError", "CurveError", "DatasetError", "PolicyError", "RunError", "ScenarioError"]
+class FlightError(RunError):
+    """A flight failed: its backend raised, returned no plan, or stopped with an error.
+
+    ``taopdp run`` exits with ``EXIT_VIOLATION`` (1) on it, ``taopdp experiment`` counts the run as
+    failed (docs/multi-flight.md, docs/experiments.md). The failed flight is not recorded: the
+    checkpoint holds the flights before it.
+    """
+
+    #: ``taopdp.cli.EXIT_VIOLATION``: a run failed, the input was fine.
+    exit_code = 1
+
+
+__all__ = ["CheckpointError", "CurveError", "DatasetError", "FlightError", "PolicyError", "RunError", "ScenarioError"]

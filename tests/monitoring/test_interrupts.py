@@ -12,6 +12,7 @@ The normal suite runs a few trials per backend; ``test_interrupt_resume_many`` (
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import random
@@ -23,6 +24,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+
+from taopdp.backends.enumeration import EnumBackend
+from taopdp.monitoring.driver import run_policy
+from taopdp.monitoring.errors import FlightError
+from taopdp.plan import TerminationCondition
 
 ROOT = Path(__file__).resolve().parents[2]
 INSTANCE = ROOT / "instances" / "sioux-gv.json"
@@ -142,6 +148,57 @@ def run_trials(backend: str, n: int, folder: Path, seed: int = 9) -> list[Trial]
         d.mkdir()
         trials.append(interrupt_trial(backend, d, rng.uniform(low, max(wall, low + 0.5)), clean))
     return trials
+
+
+# --- in process, deterministic: the solve of flight k is interrupted or fails ------------------------
+
+
+class _Flaky(EnumBackend):
+    """``enum`` whose solve number ``at`` raises ``KeyboardInterrupt`` or reports ``ERROR``."""
+
+    def __init__(self, at: int, how: str) -> None:
+        super().__init__()
+        self.at, self.how, self.calls = at, how, 0
+
+    def solve(self, instance, formulation, options=None):
+        k, self.calls = self.calls, self.calls + 1
+        if k == self.at and self.how == "interrupt":
+            raise KeyboardInterrupt
+        res = super().solve(instance, formulation, options)
+        if k == self.at and self.how == "error":  # a stop that is not a result (e.g. interrupted)
+            res = dataclasses.replace(res, termination=TerminationCondition.ERROR, message="stopped")
+        return res
+
+
+@pytest.fixture(scope="module")
+def clean_4(sioux_gv, sioux_gt):
+    return run_policy(sioux_gv, sioux_gt, "ours", flights=4, backend="enum").comparable()
+
+
+@pytest.mark.parametrize("at", [0, 2, 3])
+@pytest.mark.parametrize("how", ["interrupt", "error"])
+def test_interrupted_or_failed_solve_is_not_recorded(sioux_gv, sioux_gt, clean_4, tmp_path, at, how):
+    ckpt = tmp_path / "run.checkpoint.jsonl"
+    with pytest.raises(KeyboardInterrupt if how == "interrupt" else FlightError):
+        run_policy(sioux_gv, sioux_gt, "ours", flights=4, backend=_Flaky(at, how), checkpoint=ckpt)
+    assert len(checkpoint_records(ckpt)) == at  # the flights before it, each line complete
+    resumed = run_policy(sioux_gv, sioux_gt, "ours", flights=4, backend="enum", checkpoint=ckpt)
+    assert resumed.replayed == at
+    assert resumed.comparable() == clean_4
+
+
+def test_failed_flight_exits_1(tmp_path):
+    """A flight without a plan (here: a time limit too short for any plan) fails ``run`` with exit 1."""
+    out = tmp_path / "run.json"
+    cmd = [*TAOPDP, "run", str(INSTANCE), "--dataset", str(DATASET), "--flights", "2", "-b", "enum",
+           "--time-limit", "0.000001", "-o", str(out), "--no-plots", "--quiet"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=_env(), timeout=300)
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1].startswith("error: flight 0"), proc.stderr
+    assert "Traceback" not in proc.stderr and not out.exists()
+
+
+# --- taopdp run in a subprocess, SIGINT at random points ------------------------------------------
 
 
 @pytest.mark.parametrize("backend, n", [("enum", 3), ("cpsat", 1), ("greedy", 1)])
