@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from taopdp.cli_options import at_least, positive
+from taopdp.cli_options import at_least, percentages, positive
 
 
 def experiment_cmd(
@@ -33,7 +33,8 @@ def experiment_cmd(
                                                                         "minutes",
                                                                         callback=at_least(0, "minutes"))] = None,
     policies: Annotated[str | None, typer.Option(help="comma list: ours,linear,noinfo,otop-rv")] = None,
-    coverages: Annotated[str | None, typer.Option(help="comma list of percentages: 0,25,50,75,100")] = None,
+    coverages: Annotated[str | None, typer.Option(help="comma list of percentages: 0,25,50,75,100",
+                                                  callback=percentages(many=True))] = None,
     seeds: Annotated[str | None, typer.Option(help="comma list of seeds")] = None,
     backends: Annotated[str | None, typer.Option(help="comma list of backends (enum, cpsat, …)")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="output directory (refused if it "

@@ -13,6 +13,7 @@ from typing import Annotated
 
 import typer
 
+from taopdp.cli_options import at_least, percentages, positive
 from taopdp.errors import TaopdpError
 from taopdp.monitoring.estimation import dataset_from_spec
 
@@ -63,8 +64,9 @@ def calibrate_cmd(
         str | None,
         typer.Option(help="instance whose edges (and order) to use: file or shipped name (`taopdp instances`)"),
     ] = None,
-    reps: Annotated[int, typer.Option(help="repetitions per S (Algorithm 1: 10)")] = 10,
-    seed: Annotated[int, typer.Option(help="seed of the random edge selection")] = 0,
+    reps: Annotated[int, typer.Option(help="repetitions per S (Algorithm 1: 10)",
+                                      callback=at_least(1, "repetitions per S"))] = 10,
+    seed: Annotated[int, typer.Option(help="seed of the random edge selection", callback=at_least(0, "seed"))] = 0,
     sizes: Annotated[
         str, typer.Option(help="observed-edge counts S: 'all' (1..|E|) or e.g. '1-10,20,40'")
     ] = "all",
@@ -73,7 +75,7 @@ def calibrate_cmd(
         str, typer.Option(help="paper (fit / 2, as eq. 14), horizon (f(T_h) = 1) or none")
     ] = "paper",
     horizon: Annotated[
-        float, typer.Option(help="flight duration T_h in s (for --normalise horizon)")
+        float, typer.Option(help="flight duration T_h in s (for --normalise horizon)", callback=positive("s"))
     ] = 1800.0,
     use: Annotated[str, typer.Option(help="fit used by `run --curve FILE`: log (paper) or exp")] = "log",
 ) -> None:
@@ -144,12 +146,15 @@ def run_cmd(
         str, typer.Option(help="ground-truth dataset (.npz), or synthetic[:SEED[:INTERVALS]]")
     ],
     policy: Annotated[str, typer.Option(help="ours, linear, noinfo, otop-rv")] = "ours",
-    flights: Annotated[int | None, typer.Option(help="GV legs to fly (default: scenario's, else 20)")] = None,
+    flights: Annotated[int | None, typer.Option(help="GV legs to fly (default: scenario's, else 20)",
+                                                callback=at_least(1, "GV legs"))] = None,
     start: Annotated[
-        float | None, typer.Option(help="run start, s since the dataset's first interval")
+        float | None, typer.Option(help="run start, s since the dataset's first interval", callback=at_least(0, "s"))
     ] = None,
-    coverage: Annotated[str, typer.Option(help="historical coverage in percent: 0, 25, 50, 75, 100")] = "0",
-    seed: Annotated[int, typer.Option(help="seed of the coverage subset and the backend")] = 0,
+    coverage: Annotated[str, typer.Option(help="historical coverage in percent: 0, 25, 50, 75, 100",
+                                          callback=percentages())] = "0",
+    seed: Annotated[int, typer.Option(help="seed of the coverage subset and the backend",
+                                      callback=at_least(0, "seed"))] = 0,
     backend: Annotated[
         str, typer.Option("--backend", "-b", help="enum, cpsat, highs, greedy, pyomo:NAME")
     ] = "enum",
@@ -163,9 +168,11 @@ def run_cmd(
             "JSON from `taopdp calibrate` (FILE or FILE:exp)"
         ),
     ] = "paper",
-    time_limit: Annotated[float | None, typer.Option(help="per-flight solver time limit, s")] = None,
-    threads: Annotated[int, typer.Option(help="solver threads")] = 1,
-    decay: Annotated[float | None, typer.Option(help="override the instance's decay constant c, s")] = None,
+    time_limit: Annotated[float | None, typer.Option(help="per-flight solver time limit, s",
+                                                     callback=positive("s"))] = None,
+    threads: Annotated[int, typer.Option(help="solver threads", callback=at_least(1, "solver threads"))] = 1,
+    decay: Annotated[float | None, typer.Option(help="override the instance's decay constant c, s",
+                                                callback=positive("s"))] = None,
     fixed_sensors: Annotated[str, typer.Option(help="comma-separated edge ids with fixed sensors")] = "",
     plots: Annotated[bool, typer.Option(help="write the routes, MAE and per-edge MAE map PNGs")] = True,
     plot_flights: Annotated[
