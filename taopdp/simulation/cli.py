@@ -50,14 +50,17 @@ def run_cmd(
     output: Path = typer.Option(..., "--output", "-o", help="Dataset file (.npz)."),
     scale: float = typer.Option(0.02, "--scale", help="Share of the TNTP OD matrix per hour.",
                                 callback=positive("share of the OD matrix per hour")),
-    warmup_hours: float = typer.Option(2.0, "--warmup-hours", callback=at_least(0, "h")),
+    warmup_hours: float = typer.Option(2.0, "--warmup-hours", help="Warm-up simulated before recording, hours.",
+                                       callback=at_least(0, "h")),
     resume: bool = typer.Option(False, "--resume", help="Continue from the last checkpoint in the work dir."),
     dua_iterations: int = typer.Option(8, "--dua-iterations", help="duaIterate iterations (0 = free-flow "
                                        "shortest paths).", callback=at_least(0, "iterations")),
-    dua_window_hours: float = typer.Option(2.0, "--dua-window-hours", callback=positive("h")),
+    dua_window_hours: float = typer.Option(2.0, "--dua-window-hours", help="Time window of the route "
+                                           "assignment, hours.", callback=positive("h")),
     checkpoint_hours: float = typer.Option(10.0, "--checkpoint-hours", help="Save SUMO state every N "
                                            "simulated hours.", callback=positive("h")),
-    rerouting_period: float = typer.Option(300.0, "--rerouting-period", callback=positive("s")),
+    rerouting_period: float = typer.Option(300.0, "--rerouting-period", help="Vehicle rerouting period, s.",
+                                           callback=positive("s")),
     speed: float = typer.Option(50 / 3.6, "--speed", callback=positive("m/s")),
     trips: str | None = typer.Option(None, "--od-file", help="TNTP OD matrix (default: Sioux Falls)."),
     profile: str | None = typer.Option(None, "--profile-file", help="Daily profile CSV (hour,factor)."),
