@@ -20,7 +20,10 @@ steps and closes, so that a monitoring run can act between steps:
 
 A segment is always run as open → steps → save → close, also without interruption, so a resumed
 run executes exactly the code path of an uninterrupted one. Only one libsumo simulation can run per
-process.
+process, and only one may start from scratch: libsumo keeps counting its random-number draws across
+a close and a fresh start in the same process (measured: the saved ``rngState`` of an identical
+first segment differs when another run preceded it), so a later resume from such a state would not
+be exact. :meth:`LiveSession.open` refuses a second fresh start.
 """
 
 from __future__ import annotations
@@ -37,6 +40,9 @@ from taopdp.simulation.buses import BUS_VTYPE, BusLine, bus_additional_xml
 from taopdp.simulation.demand import trips_for_hour
 from taopdp.simulation.runner import INTERVAL, Prepared, RunConfig, prepare, sumo_options
 from taopdp.simulation.sumo_env import SimulationError, binary, import_libsumo
+
+#: Simulations started from scratch in this process (one is allowed: see LiveSession.open).
+_FRESH_STARTS = 0
 
 #: Edge speeds for the travel-time prediction: sampled every SPEED_SAMPLE s, averaged over
 #: SPEED_WINDOW s, floored at MIN_SPEED m/s.
@@ -144,6 +150,13 @@ class LiveSession:
 
     def open(self, begin: float, end: float, state: Path | None) -> None:
         """Start SUMO for ``[begin, end)`` (from ``state`` if given) and insert its trips and buses."""
+        global _FRESH_STARTS
+        if state is None:
+            _FRESH_STARTS += 1
+            if _FRESH_STARTS > 1:
+                raise SimulationError("a second simulation started from scratch in this process: SUMO does not "
+                                      "reset its random-number state on a second start, so saved states would "
+                                      "not resume exactly; run one live run per process")
         ls = import_libsumo()
         add = [str(self._vtype.resolve())] + ([str(self._bus_add.resolve())] if self._bus_add else [])
         tag = f"{int(begin):07d}"

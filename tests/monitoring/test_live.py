@@ -1,0 +1,176 @@
+"""Closed loop with SUMO (issue 12): rendezvous predictors, ``run_live`` against the recorded run,
+a forced bus delay, interrupt and resume.
+
+The SUMO runs (libsumo: one simulation per process) run in subprocesses: 1 simulated hour at 2 %
+of the OD matrix, no warm-up, free-flow routes, two 30-minute legs on ``sioux-gv``.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taopdp.instance import load_instance
+from taopdp.monitoring.driver import run_policy
+from taopdp.monitoring.rendezvous import LivePredictor, PredictorError, Target, TimetablePredictor, get_predictor
+from taopdp.simulation.buses import bus_lines
+from taopdp.simulation.dataset import load_ground_truth
+from taopdp.simulation.live import BusSnapshot
+from taopdp.simulation.sumo_env import sumo_environ
+
+ROOT = Path(__file__).resolve().parents[2]
+SIOUX_GV = ROOT / "instances" / "sioux-gv.json"
+SIM = dict(sim_seed=5, scale=0.02, warmup_hours=0.0, dua_iterations=0)
+
+
+# -- predictors (no SUMO) ------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def line():
+    return bus_lines(load_instance(SIOUX_GV), t0=0.0, legs=2, dwell=30.0)[0]   # uav1: 4 -> 22 -> 6
+
+
+def _snap(line, now, idx, remaining, edge_time):
+    return BusSnapshot(now, idx, remaining, False, {i: edge_time for i in range(len(line.edges))})
+
+
+def test_timetable_predictor_is_the_schedule(line):
+    p = get_predictor("timetable")
+    assert isinstance(p, TimetablePredictor)
+    for h in range(2):
+        s = line.stop_of_leg(h)
+        assert p.predict(line, h, 100.0, None, None) == Target(s.vertex, s.route_index)
+
+
+def test_live_predictor_on_time_late_and_hysteresis(line):
+    p = get_predictor("live", tolerance=60.0)
+    stop = line.stop_of_leg(0)                       # vertex 22 at t = 1800
+    assert stop.vertex == 22
+    # on time: 100 s per edge from edge 0 at t = 600
+    on_time = p.predict(line, 0, 600.0, None, lambda upto: _snap(line, 600.0, 0, 50.0, 100.0))
+    assert on_time == Target(22, stop.route_index)
+    # late: 400 s per edge from t = 1000 -> only the first two vertices by 1800
+    late = p.predict(line, 0, 1000.0, None, lambda upto: _snap(line, 1000.0, 0, 100.0, 400.0))
+    arr = p.arrivals(line, 0, _snap(line, 1000.0, 0, 100.0, 400.0))
+    assert late.route_index == max(i for i, a in arr.items() if a <= 1800.0) < stop.route_index
+    assert late.vertex == line.heads[late.route_index]
+    # hysteresis: a target predicted within t_end + tolerance is kept
+    cur = Target(line.heads[stop.route_index], stop.route_index)
+    slightly = p.predict(line, 0, 1000.0, cur, lambda upto: _snap(line, 1000.0, 0, 100.0,
+                                                                   (1800.0 + 30.0 - 1100.0) / stop.route_index))
+    assert slightly == cur
+    # no vertex reachable in time: the next vertex ahead
+    hopeless = p.predict(line, 0, 1790.0, None, lambda upto: _snap(line, 1790.0, 1, 500.0, 500.0))
+    assert hopeless == Target(line.heads[1], 1)
+    with pytest.raises(PredictorError, match="needs buses"):
+        p.predict(line, 0, 0.0, None, None)
+
+
+def test_predictor_registry():
+    assert isinstance(get_predictor("live"), LivePredictor)
+    with pytest.raises(PredictorError, match="unknown rendezvous predictor"):
+        get_predictor("crystal-ball")
+    with pytest.raises(PredictorError, match="tolerance"):
+        get_predictor("live", tolerance=-1)
+
+
+# -- SUMO runs -------------------------------------------------------------------------------------
+
+LIVE_SCRIPT = textwrap.dedent("""
+    import json, sys
+    from taopdp.monitoring.live_driver import run_live
+    from taopdp.simulation.live import BusDelay
+    mode, inst, work, out = sys.argv[1:5]
+    sim = dict(sim_seed=5, scale=0.02, warmup_hours=0.0, dua_iterations=0)
+    res = {}
+    if mode == "ghost":
+        r = run_live(inst, "ours", flights=2, buses=False, predictor="timetable", workdir=work, **sim)
+        res["truth"] = r.truth.tolist()
+    else:
+        kw = dict(flights=2, buses=True, workdir=work, delays=[BusDelay("uav1", 300.0, 1300.0)], **sim)
+        ck = work + "/run.checkpoint.jsonl"
+        if mode == "interrupt":
+            class Stop(Exception):
+                pass
+            def boom(rec, legs):
+                if rec.leg == 1:
+                    raise Stop
+            try:
+                run_live(inst, "ours", predictor="live", checkpoint=ck, on_flight=boom, **kw)
+            except Stop:
+                res["checkpoint_lines"] = sum(1 for _ in open(ck))
+            open(out, "w").write(json.dumps(res))
+            sys.exit(0)
+        r = run_live(inst, "ours", predictor="timetable" if mode == "timetable" else "live",
+                     checkpoint=ck if mode == "resume" else None, **kw)
+    res["run"] = r.comparable()
+    res["mae"] = r.mae
+    open(out, "w").write(json.dumps(res))
+""")
+
+
+def _live(mode, tmp_path, work="work"):
+    """One run_live in its own process (libsumo: one simulation from scratch per process)."""
+    out = tmp_path / f"{mode}.json"
+    p = subprocess.run([sys.executable, "-c", LIVE_SCRIPT, mode, str(SIOUX_GV), str(tmp_path / work), str(out)],
+                       capture_output=True, text=True, env=sumo_environ(), timeout=1200, cwd=ROOT)
+    assert p.returncode == 0, p.stderr[-3000:]
+    return json.loads(out.read_text())
+
+
+@pytest.mark.slow
+def test_ghost_buses_give_the_recorded_run(tmp_path):
+    """Ghost buses + timetable predictor: the live run observes exactly what the recording run of
+    the same configuration recorded (flows, observations, plans, MAE)."""
+    npz = tmp_path / "rec.npz"
+    p = subprocess.run([sys.executable, "-m", "taopdp.simulation.cli", "run", str(SIOUX_GV), "--hours", "1",
+                        "--warmup-hours", "0", "--scale", "0.02", "--seed", "5", "--dua-iterations", "0",
+                        "--checkpoint-hours", "0.5", "--output", str(npz), "--quiet"],
+                       capture_output=True, text=True, env=sumo_environ(), timeout=600, cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    inst = load_instance(SIOUX_GV)
+    gt = load_ground_truth(npz, inst)
+    live = _live("ghost", tmp_path)
+    np.testing.assert_array_equal(np.asarray(live["truth"]), gt.flow[:, :6])
+    rec = run_policy(inst, gt, "ours", flights=2, start=0.0, coverage=0.0, seed=0, backend="enum")
+    assert live["mae"] == rec.mae
+    ref = rec.comparable()
+    assert len(live["run"]["flights"]) == len(ref["flights"]) == 2
+    for a, b in zip(live["run"]["flights"], ref["flights"], strict=True):
+        for k in ("uavs", "weights", "plan", "flown", "observed_edges", "objective", "mae", "event"):
+            assert a[k] == b[k], k
+    assert live["run"]["mae_interval"] == ref["mae_interval"]
+    assert live["run"]["live"]["changes"] == [] and live["run"]["live"]["missed"] == []
+
+
+@pytest.mark.slow
+def test_forced_delay_reroutes_and_meets_and_resume_is_exact(tmp_path):
+    """uav1's bus is held 1300 s in leg 0: the live predictor moves the rendezvous (a reroute), the
+    UAV meets the bus; with the timetable predictor the bus is late at the scheduled vertex.
+    Interrupted in leg 1 and resumed, the live run equals the uninterrupted one."""
+    live = _live("live", tmp_path)["run"]
+    tt = _live("timetable", tmp_path)["run"]
+    changes = live["live"]["changes"]
+    assert changes and changes[0]["uav"] == "uav1" and changes[0]["leg"] == 0
+    assert changes[0]["previous"] == 22 and changes[0]["predicted"] != 22 and changes[0]["applied"]
+    # the change split leg 0: a flight whose event is that change, then a re-plan to the new vertex
+    cut = [f for f in live["flights"] if f["event"] is not None]
+    assert cut and cut[0]["leg"] == 0 and cut[0]["end_time"] == changes[0]["time"]
+    nxt = live["flights"][cut[0]["index"] + 1]
+    assert nxt["segment"] == cut[0]["segment"] + 1 and nxt["start_time"] == cut[0]["end_time"]
+    meet = next(m for m in live["live"]["meetings"] if m["leg"] == 0 and m["uav"] == "uav1")
+    assert meet["vertex"] != 22 and not meet["missed"] and meet["bus_arrival"] is not None
+    assert meet["bus_departure"] is None or meet["bus_departure"] >= meet["uav_arrival"]
+    late = next(m for m in tt["live"]["meetings"] if m["leg"] == 0 and m["uav"] == "uav1")
+    assert late["vertex"] == 22 and late["late_s"] > 0
+    assert tt["live"]["changes"] == []
+    # interrupt (in leg 1) and resume, each in a new process
+    assert _live("interrupt", tmp_path)["checkpoint_lines"] == 2     # header + leg 0
+    assert _live("resume", tmp_path)["run"] == live
