@@ -171,6 +171,7 @@ def run_cmd(
     time_limit: Annotated[float | None, typer.Option(help="per-flight solver time limit, s",
                                                      callback=positive("s"))] = None,
     threads: Annotated[int, typer.Option(help="solver threads", callback=at_least(1, "solver threads"))] = 1,
+    model_variant: Annotated[str, typer.Option(help="MILP backends: as-written or strengthened")] = "as-written",
     decay: Annotated[float | None, typer.Option(help="override the instance's decay constant c, s",
                                                 callback=positive("s"))] = None,
     fixed_sensors: Annotated[str, typer.Option(help="comma-separated edge ids with fixed sensors")] = "",
@@ -223,7 +224,7 @@ def run_cmd(
     if fresh:
         ckpt.unlink(missing_ok=True)
     try:
-        opts = SolveOptions(seed=seed, threads=threads, time_limit=time_limit)
+        opts = SolveOptions(seed=seed, threads=threads, time_limit=time_limit, model_variant=model_variant)
     except ValueError as exc:
         raise MonitoringCliError(str(exc)) from None
     if curve != "paper" and policy != "ours":
