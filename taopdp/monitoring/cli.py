@@ -143,8 +143,8 @@ def run_cmd(
         ),
     ],
     dataset: Annotated[
-        str, typer.Option(help="ground-truth dataset (.npz), or synthetic[:SEED[:INTERVALS]]")
-    ],
+        str | None, typer.Option(help="ground-truth dataset (.npz), or synthetic[:SEED[:INTERVALS]]")
+    ] = None,
     policy: Annotated[str, typer.Option(help="ours, linear, noinfo, otop-rv")] = "ours",
     flights: Annotated[int | None, typer.Option(help="GV legs to fly (default: scenario's, else 20)",
                                                 callback=at_least(1, "GV legs"))] = None,
@@ -185,6 +185,12 @@ def run_cmd(
     ] = "auto",
     fresh: Annotated[bool, typer.Option(help="ignore (overwrite) an existing checkpoint")] = False,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+    live: Annotated[bool, typer.Option(help="closed loop with SUMO instead of --dataset (docs/live.md)")] = False,
+    predictor: Annotated[str, typer.Option(help="--live: rendezvous predictor, timetable or live")] = "timetable",
+    sim: Annotated[
+        str, typer.Option(help="--live: simulation, e.g. 'scale=0.02,seed=1,warmup-hours=0.5,dua-iterations=0,ghost'")
+    ] = "",
+    bus_delay: Annotated[str, typer.Option(help="--live: forced bus delays UAV:START_S:DURATION_S,...")] = "",
 ) -> None:
     """Algorithm 2: fly FLIGHTS flights with POLICY against DATASET; resumable (OUTPUT.checkpoint.jsonl)."""
     from rich.console import Console
@@ -218,6 +224,23 @@ def run_cmd(
         if not (decay > 0 and math.isfinite(decay)):
             raise MonitoringCliError(f"--decay must be > 0 seconds, got {decay!r}")
         inst = dataclasses.replace(inst, decay=decay)
+    if live:
+        from taopdp.monitoring.live_driver import live_command
+
+        if dataset is not None or events or observations or fixed or decay is not None:
+            raise MonitoringCliError("--live reads the traffic from SUMO: no --dataset, scenario events, "
+                                     "observations, fixed sensors or --decay")
+        if fresh:
+            paths["checkpoint"].unlink(missing_ok=True)
+        live_command(instance, paths["json"], policy=policy, flights=flights, start=start,
+                     coverage=_parse_coverage(coverage), seed=seed, backend=backend,
+                     policy_params={"curve": curve} if policy == "ours" else {},
+                     options=SolveOptions(seed=seed, threads=threads, time_limit=time_limit),
+                     predictor=predictor, sim=sim, bus_delay=bus_delay, checkpoint=paths["checkpoint"],
+                     plots=plots, echo=typer.echo)
+        return
+    if dataset is None:
+        raise MonitoringCliError("--dataset is required (a ground-truth .npz or synthetic), unless --live")
     gt = dataset_from_spec(dataset, inst)
     selected = parse_flight_selection(plot_flights, flights)
     ckpt = paths["checkpoint"]
