@@ -50,13 +50,12 @@ REFERENCE: dict[str, tuple[float | None, str]] = {
 
 
 def sioux_fleet(m: int) -> Instance:
-    """Sioux Falls with ``m`` UAVs: the two shipped ones (4 -> 22, 22 -> 4), then alternately
-    copies of them (``uav3`` 4 -> 22, ``uav4`` 22 -> 4)."""
+    """Sioux Falls with ``m`` <= 4 UAVs: the two shipped ones (4 -> 22, 22 -> 4), then
+    ``uav3`` 6 -> 24 and ``uav4`` 24 -> 6 (the other stops of ``instances/sioux-gv.json``)."""
     inst = load_instance(ROOT / "instances" / "sioux.json")
-    u1, u2 = inst.uavs
-    extra = [UAV(f"uav{k + 1}", (u1 if k % 2 == 0 else u2).start, (u1 if k % 2 == 0 else u2).end,
-                 u1.speed, u1.budget) for k in range(2, m)]
-    return replace(inst, name=f"sioux-{m}", uavs=(u1, u2, *extra))
+    u1 = inst.uavs[0]
+    extra = (UAV("uav3", 6, 24, u1.speed, u1.budget), UAV("uav4", 24, 6, u1.speed, u1.budget))
+    return replace(inst, name=f"sioux-{m}", uavs=inst.uavs + extra[:m - 2])
 
 
 def city_instances() -> list[Instance]:

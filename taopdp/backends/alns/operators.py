@@ -22,7 +22,8 @@ Road graphs (arc routing):
   routes.
 
 Dense graphs (node routing, TOP benchmarks): :func:`block_removal` (a block of consecutive
-vertices), :func:`vertex_removal` (random vertices), :func:`route_reset`.
+vertices), :func:`vertex_removal` (random vertices), :func:`vertex_relocate` (visited vertices
+moved to another route, freeing time), :func:`route_reset`.
 
 Repair (:class:`Repair`): best gain-per-metre insertion of replacement paths with a random
 factor on each ratio (the construction of ``greedy``), then best-gain local search, only on the
@@ -275,9 +276,51 @@ def vertex_removal(search: Search, rng: random.Random) -> Touched | None:
     return dict.fromkeys(sorted(touched)) or None
 
 
+def vertex_relocate(search: Search, rng: random.Random) -> Touched | None:
+    """Dense graphs: move 1-3 random visited vertices of one route each to its cheapest insertion
+    into another route that has the room (no value lost; the freed time goes to the repair)."""
+    state, pb = search.state, search.problem
+    if len(state.routes) < 2:
+        return None
+    ks = _routes(state, 2)
+    if not ks:
+        return None
+    a = rng.choice(ks)
+    arc = pb.arc
+    touched: Touched = {}
+    for _ in range(rng.randint(1, 3)):
+        ra = state.routes[a]
+        if len(ra) < 3:
+            break
+        i = rng.randrange(1, len(ra) - 1)
+        v, x, y = ra[i], ra[i - 1], ra[i + 1]
+        if y not in arc[x]:
+            continue
+        best = None
+        for b, rb in enumerate(state.routes):
+            if b == a or len(rb) < 2:
+                continue
+            room = pb.uavs[b].length_budget - state.cum[b][-1]
+            for j in range(len(rb) - 1):
+                p, q = rb[j], rb[j + 1]
+                if v not in arc[p] or q not in arc[v]:
+                    continue
+                extra = arc[p][v][0] + arc[v][q][0] - arc[p][q][0]
+                if extra <= room and (best is None or extra < best[0]):
+                    best = (extra, b, j)
+        if best is None:
+            continue
+        _, b, j = best
+        state.replace(a, i - 1, i + 1, [x, y])
+        rb = state.routes[b]
+        state.replace(b, j, j + 1, [rb[j], v, rb[j + 1]])
+        touched[a] = touched[b] = None
+    return touched or None
+
+
 #: operators per graph kind
 ROAD_DESTROY = (segment_removal, path_reinsertion, run_relocate, route_exchange, route_reset, ruin_mix)
-DENSE_DESTROY = (block_removal, vertex_removal, route_reset)
+DENSE_DESTROY = (block_removal, vertex_removal, vertex_relocate, route_reset)
 
 
 @dataclass(frozen=True)
