@@ -175,3 +175,20 @@ def test_run_with_a_nan_in_flow_exits_2_and_writes_nothing(tmp_path, inst):
     res = _cli("calibrate", "nan.npz", "-o", "curve.json", cwd=tmp_path)
     assert res.returncode == 2 and res.stderr.startswith("error: nan.npz: flow[edge "), res.stderr
     assert not (tmp_path / "curve.json").exists()
+
+
+@pytest.mark.parametrize("spec", ["synthetic:-1", "synthetic:0:0", "synthetic:0:-5", "synthetic:1:2:3", "synthetic:x"])
+def test_bad_synthetic_specs(inst, spec):
+    from taopdp.monitoring.estimation import dataset_from_spec
+
+    with pytest.raises(DatasetError, match=r"expected synthetic\[:SEED\[:INTERVALS\]\]"):
+        dataset_from_spec(spec, inst)
+
+
+def test_a_file_whose_name_starts_with_synthetic_is_read_as_a_file(tmp_path, inst, monkeypatch):
+    from taopdp.monitoring.estimation import dataset_from_spec
+
+    monkeypatch.chdir(tmp_path)
+    write_npz(tmp_path / "synthetic-run.npz", arrays(inst, T=3))
+    assert dataset_from_spec("synthetic-run.npz", inst).n_intervals == 3
+    assert dataset_from_spec("synthetic:4:5", inst).n_intervals == 5

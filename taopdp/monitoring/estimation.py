@@ -79,7 +79,7 @@ def load_dataset(path, instance: Instance | None = None) -> GroundTruth:
 
 def dataset_from_spec(spec: str, instance: Instance | None = None) -> GroundTruth:
     """A ground-truth file, or ``synthetic[:SEED[:INTERVALS]]`` (seeded synthetic flows, no SUMO)."""
-    if not spec.startswith("synthetic"):
+    if spec != "synthetic" and not spec.startswith("synthetic:"):      # a file such as synthetic-1.npz
         return load_dataset(spec, instance)
     from taopdp.monitoring.synthetic import synthetic_ground_truth
 
@@ -89,6 +89,9 @@ def dataset_from_spec(spec: str, instance: Instance | None = None) -> GroundTrut
         n = int(parts[2]) if len(parts) > 2 else 600
     except ValueError:
         raise DatasetError(f"dataset: expected synthetic[:SEED[:INTERVALS]], got {spec!r}") from None
+    if seed < 0 or n < 1 or len(parts) > 3:
+        raise DatasetError(f"dataset: expected synthetic[:SEED[:INTERVALS]] with SEED >= 0 and INTERVALS >= 1 "
+                           f"(10-min intervals), got {spec!r}")
     if instance is None:
         raise DatasetError("a synthetic dataset needs an instance (its edges)")
     return synthetic_ground_truth(instance, n_intervals=n, seed=seed)
