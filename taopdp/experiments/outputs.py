@@ -30,33 +30,31 @@ class OutputGuardError(TaopdpError):
 
 
 def settings_dict(spec: GridSpec | dict[str, Any]) -> dict[str, Any]:
-    """What decides a grid's results, independent of where it runs: the scenario starts, flights,
-    policies (and their parameters), coverages, seeds, backends, and the instance, dataset and
-    curve files by file name (their content enters the run cache's keys, and
-    :func:`guard_results` compares the results). Name, description and the paper's reference
-    table do not count."""
+    """What decides a grid's results, independent of where it runs: every field of the spec
+    (scenario starts, flights, policies and their parameters, coverages, seeds, backends, and any
+    field added later, e.g. ``policy_coverages``) but its name, description and the paper's
+    reference table; the instance, dataset and curve files by file name (their content enters the
+    run cache's keys, and :func:`guard_results` compares the results). Empty fields are left out,
+    so that a field added with an empty default keeps the hash of older grids."""
     d = _spec_dict(spec) if isinstance(spec, GridSpec) else dict(spec)
 
-    def base(x: Any) -> str:
-        x = str(x)
-        return x if x.startswith("synthetic") else Path(x).name
-
-    def files_by_name(v: Any) -> Any:  # a curve file named in a policy parameter: by name, not by path
+    def by_name(v: Any) -> Any:  # a file named by a path: by its name
         if isinstance(v, dict):
-            return {k: files_by_name(x) for k, x in v.items()}
-        return Path(v).name if isinstance(v, str) and "/" in v else v
+            return {k: by_name(x) for k, x in v.items()}
+        if isinstance(v, list | tuple):
+            return [by_name(x) for x in v]
+        if isinstance(v, float):
+            return round(v, 9)
+        return Path(v).name if isinstance(v, str) and "/" in v and not v.startswith("synthetic") else v
 
-    return {
-        "instance": base(d["instance"]),
-        "dataset": base(d["dataset"]),
-        "scenarios": [round(float(s["start_s"]), 6) for s in d["scenarios"]],
-        "flights": int(d["flights"]),
-        "policies": list(d["policies"]),
-        "policy_params": files_by_name(d.get("policy_params") or {}),
-        "coverages": [round(float(c), 9) for c in d["coverages"]],
-        "seeds": [int(x) for x in d["seeds"]],
-        "backends": list(d["backends"]),
-    }
+    out: dict[str, Any] = {}
+    for k, v in sorted(d.items()):
+        if k in ("name", "description", "paper") or v in (None, "", [], (), {}):
+            continue
+        if k == "scenarios":
+            v = [round(float(sc["start_s"]), 6) for sc in v]
+        out[k] = by_name(v)
+    return out
 
 
 def settings_hash(spec: GridSpec | dict[str, Any]) -> str:
@@ -74,7 +72,8 @@ def recorded_settings(outdir: str | Path) -> str | None:
         return None
     try:
         doc = json.loads(f.read_text())
-        return doc.get("settings_hash") or settings_hash(doc["spec"])
+        # from the recorded spec (the stored settings_hash is for reading: the rule may grow)
+        return settings_hash(doc["spec"]) if doc.get("spec") else doc.get("settings_hash") or "unknown"
     except (OSError, ValueError, KeyError, TypeError):
         return "unreadable"
 

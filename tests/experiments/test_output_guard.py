@@ -146,3 +146,13 @@ def test_shipped_results_not_touched_by_a_quick_look(tmp_path, capsys, monkeypat
     assert code == 0, err
     assert _snapshot(tmp_path / "results" / name) == before
     assert f"written to results/{name}/" in out
+
+
+def test_settings_hash_counts_what_decides_results(spec):
+    g = load_spec(spec)
+    h = settings_hash(g)
+    assert settings_hash(g.with_overrides(name="other", description="x", paper={})) == h
+    assert settings_hash(g.with_overrides(flights=2)) != h
+    assert settings_hash(g.with_overrides(seeds=(0, 1))) != h
+    if "policy_coverages" in g.__dataclass_fields__:                     # a field added later counts too
+        assert settings_hash(g.with_overrides(policy_coverages={"noinfo": (0.0,)})) != h
