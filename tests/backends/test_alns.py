@@ -8,6 +8,7 @@ are the proven ones of the shared suite (taop-dp 19.822474, taop 56, otop-rv 38.
 from __future__ import annotations
 
 import random
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -26,7 +27,7 @@ from taopdp.backends.heuristic.state import Problem
 from taopdp.backends.problem import ProblemData
 from taopdp.formulations import get_formulation
 from taopdp.importers import instance_from_chao
-from taopdp.instance import load_instance
+from taopdp.instance import UAV, load_instance
 from taopdp.plan import SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
 
@@ -77,6 +78,19 @@ def test_sioux_reaches_and_never_exceeds_the_optimum(name):
     assert res.objective <= SIOUX_OPTIMA[name] + 1e-5
     assert res.objective == pytest.approx(SIOUX_OPTIMA[name], abs=1e-5)
     assert res.status.value == "feasible" and res.bound is None      # never claims optimality
+
+
+@pytest.mark.parametrize("m", [3, 4])
+def test_sioux_fleets_never_above_enum(m):
+    """Sioux Falls with 3-4 UAVs (+ 6 -> 24, 24 -> 6): never above enum's proven optimum."""
+    inst = load_instance(SIOUX)
+    u = inst.uavs[0]
+    extra = (UAV("uav3", 6, 24, u.speed, u.budget), UAV("uav4", 24, 6, u.speed, u.budget))
+    inst = replace(inst, uavs=inst.uavs + extra[:m - 2])
+    exact = get_backend("enum").solve(inst, get_formulation("taop-dp"), SolveOptions(time_limit=60))
+    assert exact.status.value == "optimal"
+    res = solve(fast_alns(), inst, "taop-dp", seed=0, time_limit=60)
+    assert res.objective <= exact.objective + 1e-6
 
 
 @pytest.mark.parametrize("name", ["taop-dp", "taop", "otop-rv", "top", "top-dp"])
