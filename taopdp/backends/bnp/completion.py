@@ -6,7 +6,9 @@ undirected pair at most once. Group the arcs accordingly (by pair, else by head 
 ``α_a − β_a·dt_a`` over its arcs, ``B_i`` = least slope) and costs at least ``W_i`` flight time.
 Two relaxations of the rest of the route, both valid for any start time ``t' ≤ t``:
 
-- a fractional knapsack of the items within the remaining budget ``T − t`` (eq. 8);
+- a fractional knapsack of the items within the remaining budget ``T − t`` (eq. 8), a vertex
+  weighing half its cheapest arc in plus arc out (each arc of the rest is shared by its two
+  ends; the Euclidean-TOP bound of Boussier et al. 2007 uses the arc in alone);
 - a sequencing bound for decaying profits: the k-th item collected finishes no earlier than the
   k smallest item times summed, so ``k`` items are worth at most the k best values minus
   ``B_min · Σ_{j<k} (W_(1) + … + W_(j))`` (the profit-rate argument of the decreasing-profit
@@ -28,7 +30,7 @@ class CompletionBound:
     """Table ``ub[g]`` bounding the reduced profit collectable after time ``g·step``."""
 
     def __init__(self, groups: np.ndarray, alpha: np.ndarray, beta: np.ndarray, dt: np.ndarray,
-                 limit: float) -> None:
+                 weight: np.ndarray, limit: float) -> None:
         self.step = max(limit, 1e-9) / (GRID - 1)
         self.inv = 1.0 / self.step
         n_groups = int(groups.max()) + 1 if len(groups) else 0
@@ -39,12 +41,14 @@ class CompletionBound:
         np.minimum.at(B, groups, beta)
         W = np.full(n_groups, np.inf)
         np.minimum.at(W, groups, dt)
+        K = np.full(n_groups, np.inf)
+        np.minimum.at(K, groups, weight)
         keep = A > 0
-        A, B, W = A[keep], B[keep], W[keep]
+        A, B, W, K = A[keep], B[keep], W[keep], K[keep]
         t = np.arange(GRID) * self.step
         cap = limit - t
         V = np.maximum(A[None, :] - B[None, :] * t[:, None], 0.0)
-        ub = np.minimum(_knapsack(V, W, cap), _sequencing(V, B, W, cap)) if len(A) else np.zeros(GRID)
+        ub = np.minimum(_knapsack(V, K, cap), _sequencing(V, B, W, cap)) if len(A) else np.zeros(GRID)
         self.ub = [*np.maximum(ub, 0.0).tolist(), 0.0]
 
     def at(self, t: float) -> float:

@@ -69,7 +69,27 @@ class Pricer:
         self.ng = self._initial_ng()
         self.groups = np.array(net.pair if group_by_pair else [self.index[h] for h in net.head], dtype=np.int64)
         self.dt = np.array(net.dt)
+        self.weight = self.dt if group_by_pair else self._visit_times()[self.groups]
         self.beta = np.array(net.slope)
+
+    def _visit_times(self) -> np.ndarray:
+        """Per vertex, half the least time of an arc in plus an arc out (from and to distinct
+        vertices unless the route is a closed tour): what each visit adds to the flight time."""
+        net = self.net
+        ins: dict[int, list[tuple[float, int]]] = {v: [] for v in net.out}
+        for a in range(net.n_arcs):
+            ins[net.head[a]].append((net.dt[a], net.tail[a]))
+        closed = net.start == net.end
+        out = np.zeros(len(self.index))
+        for v, i in self.index.items():
+            best_in = sorted(ins[v])[:2]
+            best_out = sorted((net.dt[a], net.head[a]) for a in net.out[v])[:2]
+            if not best_out:                          # the end vertex: only its arc in counts
+                out[i] = 0.5 * best_in[0][0] if best_in else 0.0
+                continue
+            pairs = [x + y for x, u in best_in for y, w in best_out if closed or u != w]
+            out[i] = 0.5 * min(pairs) if pairs else 0.0
+        return out
 
     def _initial_ng(self) -> dict[int, int]:
         """Each vertex with its NG_SIZE − 1 nearest vertices (flight time over usable arcs)."""
@@ -97,7 +117,8 @@ class Pricer:
         if banned:
             mask[list(banned)] = False
         a = np.asarray(alpha)
-        bound = CompletionBound(self.groups[mask], a[mask], self.beta[mask], self.dt[mask], net.bounds.limit)
+        bound = CompletionBound(self.groups[mask], a[mask], self.beta[mask], self.dt[mask], self.weight[mask],
+                                net.bounds.limit)
         labels = rounds = 0
         while True:
             ends, n = self._label(alpha, sigma, banned, bound, deadline, heuristic)

@@ -188,7 +188,7 @@ class BranchAndPrice:
         total = 0.0
         for c, m in zip(self.classes, self.counts, strict=True):
             p = c.pricer
-            cb = CompletionBound(p.groups, np.asarray(c.net.value), p.beta, p.dt, c.net.bounds.limit)
+            cb = CompletionBound(p.groups, np.asarray(c.net.value), p.beta, p.dt, p.weight, c.net.bounds.limit)
             total += m * cb.at(0.0)
         return total
 
