@@ -1,14 +1,22 @@
 """Heuristic backend ``alns``: adaptive large neighbourhood search on the heuristic route state.
 
 Start: ``greedy``'s start plan, best-ratio construction, local search and a short iterated local
-search (:mod:`taopdp.backends.heuristic`). Then, until the time limit or ``patience`` iterations without
-a new best plan: draw a destroy and a repair operator by roulette wheel
+search (:mod:`taopdp.backends.heuristic`). Then, until the time limit or ``patience`` iterations
+without a new best plan: draw a destroy and a repair operator by roulette wheel
 (:class:`~.adaptive.RouletteWheel`), destroy (:mod:`~.operators`), repair the touched routes,
 accept or reject by simulated annealing (:class:`~.adaptive.Annealing`), and credit both
 operators with the segment score of the outcome. A new best plan gets a full local search over all
 routes (2-opt on dense graphs, route exchanges) and is re-evaluated with the declaration's
 ``evaluate`` (the source of truth). After ``restart`` iterations without a new best plan the search
 returns to the best plan and reheats.
+
+Anytime: without ``options.time_limit`` the search runs :func:`default_time_limit` seconds (2 s up
+to 2 UAVs, 5 s with 10); the best plan so far is returned at the limit (``TIME_LIMIT``), or at
+``patience`` (``COMPLETED``). ``info["time_to_best"]`` is when the returned plan was found (for a
+plan of the start phase: the end of that phase). On road graphs the segment moves do not count
+the inner vertices of road chains (:class:`~.problem.FastProblem`), so one move can reroute a
+whole chain. Every plan respects the budget (eq. 8) and the sharing rule of the declaration
+(eq. 5 for pairs; vertex-once for prizes).
 
 The objective is the sum of the declaration's terms, priced by the heuristic package's delta
 evaluators (one per term type); no formulation is named. The random generator is
