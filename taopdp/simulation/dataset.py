@@ -185,7 +185,7 @@ def _validate(gt: GroundTruth) -> None:
         if bad.any():
             i, k = (int(x) for x in np.argwhere(bad)[0])
             rule = "finite and >= 0, or NaN (no vehicle)" if name == "speed" else "finite and >= 0"
-            raise DatasetError(f"{label}[edge {gt.edge_ids[i]!r}, interval {k}] = {arr[i, k]!r}: must be "
+            raise DatasetError(f"{label}[edge {gt.edge_ids[i]!r}, interval {k}] = {arr[i, k].item()!r}: must be "
                                f"{rule} ({UNITS.get(name, 'count')}); {int(bad.sum())} bad value(s) "
                                f"in {name}")
     for name, v, lo in (("interval", gt.interval, "> 0"), ("start", gt.start, ">= 0")):
