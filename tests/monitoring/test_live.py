@@ -174,3 +174,25 @@ def test_forced_delay_reroutes_and_meets_and_resume_is_exact(tmp_path):
     # interrupt (in leg 1) and resume, each in a new process
     assert _live("interrupt", tmp_path)["checkpoint_lines"] == 2     # header + leg 0
     assert _live("resume", tmp_path)["run"] == live
+
+
+# -- CLI: bad input is one line, exit 2, before any simulation ------------------------------------
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--live", "--sim", "bogus=1"], "--sim: unknown setting 'bogus'"),
+    (["--live", "--sim", "scale=abc"], "--sim: scale='abc' is not a float"),
+    (["--live", "--bus-delay", "uav1:10"], "--bus-delay: expected UAV:START_S:DURATION_S"),
+    (["--live", "--bus-delay", "uav9:10:20"], "--bus-delay: unknown UAV 'uav9'"),
+    (["--live", "--dataset", "synthetic"], "--live reads the traffic from SUMO"),
+    (["--live", "--predictor", "oracle"], "unknown rendezvous predictor 'oracle'"),
+    ([], "--dataset is required"),
+])
+def test_live_cli_bad_input(tmp_path, args, message):
+    p = subprocess.run([sys.executable, "-m", "taopdp", "run", str(SIOUX_GV), *args, "-o", str(tmp_path / "r.json"),
+                        "--no-plots", "--quiet"], capture_output=True, text=True, env=sumo_environ(), timeout=300,
+                       cwd=ROOT)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], p.stderr
+    assert not (tmp_path / "r.json").exists()
