@@ -181,3 +181,30 @@ def test_chicago_default_reach_picks_a_feasible_pair():
     assert old == (535, 700) and disjoint_routes(net, *old, 2, rng) is None
     new = far_apart_pair(net, 0.75 * rng, n_uavs=2, flight_range=rng)
     assert new != old and disjoint_routes(net, *new, 2, rng) is not None
+
+
+def trap_network() -> RoadNetwork:
+    """The shortest route 1-2-3-4 blocks every second route; 1-2-4 and 4-3-1 share no road."""
+    links = [(1, 2, 1.0), (2, 3, 1.0), (3, 4, 1.0), (1, 3, 2.5), (2, 4, 2.5)]
+    edges = [Edge(f"{a}-{b}", a, b, ln) for a, b, ln in links] + [Edge(f"{b}-{a}", b, a, ln) for a, b, ln in links]
+    return RoadNetwork(tuple(Node(i, float(i), 0.0) for i in range(1, 5)), tuple(edges), crs="xy")
+
+
+def test_exact_check_finds_routes_the_greedy_one_misses():
+    net = trap_network()
+    assert disjoint_routes(net, 1, 4, 2, 100.0, exact=False) is None
+    routes = disjoint_routes(net, 1, 4, 2, 100.0)
+    assert routes is not None and routes[0][0] == 1 and routes[0][-1] == 4 and routes[1][0] == 4
+    pairs = [frozenset(p) for r in routes for p in zip(r, r[1:], strict=False)]
+    assert len(pairs) == len(set(pairs)) == 4
+    assert disjoint_routes(net, 1, 4, 2, 3.0) is None              # each route needs 3.5 m
+
+
+def test_three_uavs_on_sioux_falls():
+    net = load_instance(ROOT / "instances" / "sioux.json").network
+    routes = disjoint_routes(net, 4, 22, 3, 30_000.0)
+    assert routes is not None and [r[0] for r in routes] == [4, 4, 22]
+    pairs = [frozenset(p) for r in routes for p in zip(r, r[1:], strict=False)]
+    assert len(pairs) == len(set(pairs))
+    lengths = {(e.tail, e.head): e.length for e in net.edges}
+    assert all(sum(lengths[p] for p in zip(r, r[1:], strict=False)) <= 30_000.0 for r in routes)

@@ -11,7 +11,8 @@ from taopdp.network import RoadNetwork
 
 
 def far_apart_pair(net: RoadNetwork, reach: float, max_nodes: int = 3000, *, n_uavs: int = 0,
-                   flight_range: float | None = None, max_tries: int = 2000) -> tuple[int, int]:
+                   flight_range: float | None = None, max_tries: int = 2000,
+                   max_exact: int = 50) -> tuple[int, int]:
     """Two vertices ``(s, e)`` as far apart as a flight of ``reach`` metres allows.
 
     Maximises ``min(d(s, e), d(e, s))`` (shortest path lengths along edges, both directions,
@@ -24,7 +25,9 @@ def far_apart_pair(net: RoadNetwork, reach: float, max_nodes: int = 3000, *, n_u
     ``s -> e``, even ones ``e -> s``) under eq. 5 (each undirected edge at most once per flight)
     and eq. 8 (route length <= ``flight_range`` metres): candidates are tried in the order above
     and the first one for which :func:`disjoint_routes` finds routes is returned (at most
-    ``max_tries`` candidates). Without feasible candidates, :class:`InstanceError` says why.
+    ``max_tries`` candidates, of which at most ``max_exact`` go to its integer program — counts,
+    not seconds, so the choice is the same on every machine). Without feasible candidates,
+    :class:`InstanceError` says why.
     """
     from scipy.sparse.csgraph import dijkstra
 
@@ -54,7 +57,8 @@ def far_apart_pair(net: RoadNetwork, reach: float, max_nodes: int = 3000, *, n_u
 
     pairs = nx.Graph()
     pairs.add_edges_from((e.tail, e.head) for e in net.edges)
-    tried = 0
+    roads = _Roads(net)
+    tried = exact = 0
     for k in order[:max_tries]:
         a, b = divmod(int(k), n)
         s, e = ids[int(rows[a])], ids[b]
@@ -62,86 +66,158 @@ def far_apart_pair(net: RoadNetwork, reach: float, max_nodes: int = 3000, *, n_u
         if n_uavs > 1 and (pairs.degree(s) < n_uavs or pairs.degree(e) < n_uavs or
                            nx.connectivity.local_edge_connectivity(pairs, s, e, cutoff=n_uavs) < n_uavs):
             continue
-        if disjoint_routes(net, s, e, n_uavs, limit) is not None:
+        # the integer program only for the first max_exact candidates the greedy check cannot settle
+        use_exact = exact < max_exact
+        if disjoint_routes(net, s, e, n_uavs, limit, roads, exact=use_exact) is not None:
             return s, e
+        exact += int(use_exact)
     raise InstanceError("", "uavs", f"none of the {tried} vertex pairs within {reach:.0f} m of each other "
                                     f"admits {n_uavs} routes s->e / e->s that share no road (eq. 5) and each "
                                     f"fit in {limit:.0f} m (eq. 8); give --uavs START:END,... or a larger "
                                     f"--reach/--budget, or fewer --n-uavs")
 
 
+class _Roads:
+    """The directed road graph of ``net`` as arrays, built once for many :func:`disjoint_routes`
+    calls: node ids, the CSR matrix of lengths and its transpose, and the arc list."""
+
+    def __init__(self, net: RoadNetwork) -> None:
+        self.ids, self.g = _csgraph(net)
+        self.gt = self.g.T.tocsr()
+        self.pos = {v: k for k, v in enumerate(self.ids)}
+        arcs = sorted({(self.pos[e.tail], self.pos[e.head]): max(e.length, 1e-9) for e in net.edges}.items())
+        self.tail = np.array([a for (a, _), _ in arcs], dtype=int)
+        self.head = np.array([b for (_, b), _ in arcs], dtype=int)
+        self.length = np.array([ln for _, ln in arcs])
+
+    def dist(self, source: int, reverse: bool = False) -> np.ndarray:
+        from scipy.sparse.csgraph import dijkstra
+
+        return dijkstra(self.gt if reverse else self.g, directed=True, indices=source)
+
+    def path(self, src: int, dst: int, banned: set[tuple[int, int]]) -> tuple[list[int], float] | None:
+        """Shortest ``src -> dst`` path (positions) avoiding the undirected pairs in ``banned``."""
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import dijkstra
+
+        keep = np.array([(min(a, b), max(a, b)) not in banned for a, b in zip(self.tail, self.head, strict=True)],
+                        dtype=bool)
+        g = csr_matrix((self.length[keep], (self.tail[keep], self.head[keep])), shape=self.g.shape)
+        d, pred = dijkstra(g, directed=True, indices=src, return_predecessors=True)
+        if not np.isfinite(d[dst]):
+            return None
+        out, k = [dst], dst
+        while pred[k] >= 0:
+            k = int(pred[k])
+            out.append(k)
+        return out[::-1], float(d[dst])
+
+
 def disjoint_routes(net: RoadNetwork, start: int, end: int, n_uavs: int, flight_range: float,
-                    graph=None) -> list[list[int]] | None:
+                    roads: _Roads | None = None, *, exact: bool = True) -> list[list[int]] | None:
     """Routes for ``n_uavs`` UAVs, odd ones ``start -> end`` and even ones ``end -> start``, that
     share no undirected edge (eq. 5: each pair {i, j} at most once per flight over all UAVs) and
-    are each at most ``flight_range`` metres long (eq. 8); ``None`` when there are none.
+    are each at most ``flight_range`` metres long (eq. 8); ``None`` when none are found.
 
-    A small integer program (HiGHS through :func:`scipy.optimize.milp`): one directed flow per
-    direction (``ceil(n/2)`` units ``start -> end``, ``floor(n/2)`` units back), capacity 1 per
-    undirected pair shared by both flows, total length of each flow at most its units times
-    ``flight_range``, minimum total length. The flows are decomposed into routes and each route is
-    checked against ``flight_range``; a decomposition that breaks it counts as no plan (a
-    sufficient check when a direction has two or more UAVs). Edge connectivity below the number of
-    UAVs (a pair joined through a single road) makes the program infeasible. ``graph`` is unused
-    (kept for callers that precompute one).
+    First a greedy certificate (one or two UAVs): the shortest route of one direction, then the
+    shortest route of the other avoiding its roads, in both orders. Then, if ``exact``, a small
+    integer program (HiGHS through :func:`scipy.optimize.milp`) on the arcs that can lie on a
+    route within the range: one directed flow per direction (``ceil(n/2)`` units ``start ->
+    end``, ``floor(n/2)`` units back), capacity 1 per undirected pair shared by both flows, total
+    length of each flow at most its units times ``flight_range``; the flows are decomposed into
+    routes and each route is checked against ``flight_range`` (sufficient, not necessary, when a
+    direction has two or more UAVs). Edge connectivity below the number of UAVs (a pair joined
+    through a single road) makes the program infeasible.
     """
+    r = _Roads(net) if roads is None else roads
+    if start == end or n_uavs < 1 or start not in r.pos or end not in r.pos:
+        return None
+    s, e = r.pos[start], r.pos[end]
+    n_fwd, n_back = (n_uavs + 1) // 2, n_uavs // 2
+    ds, de = r.dist(s), r.dist(e)                        # d(s, .), d(e, .)
+    ts, te = r.dist(s, reverse=True), r.dist(e, reverse=True)   # d(., s), d(., e)
+    if not ds[e] <= flight_range or (n_back and not de[s] <= flight_range):
+        return None
+    ids = r.ids
+    if n_uavs <= 2:
+        legs = [(s, e)] + ([(e, s)] if n_back else [])
+        for order in (legs, legs[::-1]):
+            banned: set[tuple[int, int]] = set()
+            found = []
+            for a, b in order:
+                got = r.path(a, b, banned)
+                if got is None or got[1] > flight_range:
+                    break
+                found.append((a, got[0]))
+                banned |= {(min(x, y), max(x, y)) for x, y in zip(got[0], got[0][1:], strict=False)}
+            else:
+                found.sort(key=lambda f: f[0] != s)
+                return [[ids[k] for k in p] for _, p in found]
+    if not exact:
+        return None
+    return _milp_routes(r, s, e, n_fwd, n_back, flight_range, (ds, te, de, ts))
+
+
+def _milp_routes(r: _Roads, s: int, e: int, n_fwd: int, n_back: int, flight_range: float,
+                 dists: tuple[np.ndarray, ...]) -> list[list[int]] | None:
+    """The integer program of :func:`disjoint_routes` on the arcs that fit a route in range."""
     from scipy.optimize import Bounds, LinearConstraint, milp
     from scipy.sparse import coo_matrix
 
-    del graph
-    if start == end or n_uavs < 1:
+    ds, te, de, ts = dists
+    flows = [(s, e, n_fwd, ds, te)] + ([(e, s, n_back, de, ts)] if n_back else [])
+    var_arc: list[int] = []
+    var_flow: list[int] = []
+    for f, (_, _, _, d_from, d_to) in enumerate(flows):
+        ok = np.flatnonzero(d_from[r.tail] + r.length + d_to[r.head] <= flight_range * (1 + 1e-9))
+        var_arc += ok.tolist()
+        var_flow += [f] * len(ok)
+    nv = len(var_arc)
+    if nv == 0:
         return None
-    arcs = sorted({(e.tail, e.head): e.length for e in net.edges}.items())
-    m = len(arcs)
-    pos = {v: k for k, v in enumerate(net.node_ids)}
-    if start not in pos or end not in pos:
-        return None
-    n_fwd, n_back = (n_uavs + 1) // 2, n_uavs // 2
-    flows = [(start, end, n_fwd)] + ([(end, start, n_back)] if n_back else [])
+    arc = np.array(var_arc)
+    flow = np.array(var_flow)
+    n_nodes = len(r.ids)
     rows, cols, vals, lo, hi = [], [], [], [], []
-    r = 0
-    for f, (src, dst, units) in enumerate(flows):                  # conservation per flow
-        for k, ((i, j), _) in enumerate(arcs):
-            rows += [r + pos[i], r + pos[j]]
-            cols += [f * m + k] * 2
-            vals += [1.0, -1.0]
-        b = np.zeros(len(pos))
-        b[pos[src]], b[pos[dst]] = units, -units
-        lo += list(b)
-        hi += list(b)
-        r += len(pos)
+    for f, (src, dst, units, _, _) in enumerate(flows):                # conservation per flow
+        idx = np.flatnonzero(flow == f)
+        rows += (f * n_nodes + r.tail[arc[idx]]).tolist() + (f * n_nodes + r.head[arc[idx]]).tolist()
+        cols += idx.tolist() * 2
+        vals += [1.0] * len(idx) + [-1.0] * len(idx)
+        b = np.zeros(n_nodes)
+        b[src], b[dst] = units, -units
+        lo += b.tolist()
+        hi += b.tolist()
+    row = len(flows) * n_nodes
     pair_row: dict[tuple[int, int], int] = {}
-    for f in range(len(flows)):                                      # eq. 5: one use per pair
-        for k, ((i, j), _) in enumerate(arcs):
-            key = (min(i, j), max(i, j))
-            if key not in pair_row:
-                pair_row[key] = r
-                r += 1
-                lo.append(0.0)
-                hi.append(1.0)
-            rows.append(pair_row[key])
-            cols.append(f * m + k)
-            vals.append(1.0)
-    for f, (_, _, units) in enumerate(flows):                        # eq. 8, summed over a flow's UAVs
-        for k, (_, ln) in enumerate(arcs):
-            rows.append(r)
-            cols.append(f * m + k)
-            vals.append(ln)
+    for v, a in enumerate(arc):                                           # eq. 5: one use per pair
+        key = (min(r.tail[a], r.head[a]), max(r.tail[a], r.head[a]))
+        if key not in pair_row:
+            pair_row[key] = row
+            row += 1
+            lo.append(0.0)
+            hi.append(1.0)
+        rows.append(pair_row[key])
+        cols.append(v)
+        vals.append(1.0)
+    for f, (_, _, units, _, _) in enumerate(flows):                    # eq. 8, summed over a flow's UAVs
+        idx = np.flatnonzero(flow == f)
+        rows += [row] * len(idx)
+        cols += idx.tolist()
+        vals += r.length[arc[idx]].tolist()
         lo.append(0.0)
         hi.append(units * flight_range)
-        r += 1
-    a = coo_matrix((vals, (rows, cols)), shape=(r, len(flows) * m)).tocsr()
-    cost = np.tile([ln for _, ln in arcs], len(flows))
-    res = milp(cost, constraints=LinearConstraint(a, lo, hi), integrality=np.ones(len(cost)),
+        row += 1
+    a_mat = coo_matrix((vals, (rows, cols)), shape=(row, nv)).tocsr()
+    res = milp(r.length[arc], constraints=LinearConstraint(a_mat, lo, hi), integrality=np.ones(nv),
                bounds=Bounds(0, 1), options={"time_limit": 30.0})
     if res.status != 0 or res.x is None:
         return None
     routes = []
-    for f, (src, dst, units) in enumerate(flows):
+    for f, (src, dst, units, _, _) in enumerate(flows):
         out: dict[int, list[tuple[int, float]]] = {}
-        for k, ((i, j), ln) in enumerate(arcs):
-            if res.x[f * m + k] > 0.5:
-                out.setdefault(i, []).append((j, ln))
+        for v in np.flatnonzero((flow == f) & (res.x > 0.5)):
+            out.setdefault(int(r.tail[arc[v]]), []).append((int(r.head[arc[v]]), float(r.length[arc[v]])))
         for _ in range(units):
             path, v, length = [src], src, 0.0
             while v != dst:
@@ -153,7 +229,7 @@ def disjoint_routes(net: RoadNetwork, start: int, end: int, n_uavs: int, flight_
                 v = j
             if length > flight_range * (1 + 1e-9):
                 return None
-            routes.append(path)
+            routes.append([r.ids[k] for k in path])
     return routes
 
 
