@@ -111,6 +111,17 @@ def test_planar_coordinates_in_lonlat_range_are_inferred(tmp_path):
     assert res.returncode == 0 and "note: units inferred" in res.stderr, res.stderr
 
 
+def test_an_unknown_folder_imports_like_the_known_one(tmp_path):
+    """Anaheim under a new name (no table entry): README units (feet), GeoJSON lon/lat nodes, zone
+    connectors dropped because <FIRST THRU NODE> is 39: the shipped network and UAV ends."""
+    folder = renamed_copy("Anaheim", "Anaheim", tmp_path / "a")
+    inst = instance_from_tntp_dir(folder)
+    shipped = load_instance(ROOT / "instances" / "anaheim.json")
+    assert [(e.id, round(e.length, 6)) for e in inst.network.edges] == \
+        [(e.id, round(e.length, 6)) for e in shipped.network.edges]
+    assert [(u.start, u.end) for u in inst.uavs] == [(u.start, u.end) for u in shipped.uavs]
+
+
 def test_disagreeing_units_are_refused_with_the_override(tmp_path):
     """Sioux Falls' length column is the free-flow time: no reading agrees, so the importer asks."""
     folder = renamed_copy("SiouxFalls", "SiouxFalls", tmp_path / "s")
@@ -171,7 +182,6 @@ def test_shipped_anaheim_reproduces(tmp_path):
     assert (tmp_path / "a.json").read_text() == (ROOT / "instances" / "anaheim.json").read_text()
 
 
-@pytest.mark.slow
 def test_chicago_default_reach_picks_a_feasible_pair():
     """At the default reach 0.75 the old pick (535, 700) admits no two road-disjoint routes (the
     shipped instance had to use --reach 0.5); the importer now takes the next feasible pair."""

@@ -69,6 +69,18 @@ def _unit_in(text: str) -> str | None:
     return None
 
 
+def _zones_are_centroids(net_file: Path) -> bool:
+    """Whether the header says zones are pure centroids: ``<FIRST THRU NODE>`` above 1 means nodes
+    below it (the zones) carry no through traffic, so their links are connectors, not roads."""
+    from taopdp.readers.tntp import read_metadata
+
+    meta = read_metadata(net_file)
+    try:
+        return int(float(meta.get("FIRST THRU NODE", "1"))) > 1 and int(float(meta.get("NUMBER OF ZONES", "0"))) > 0
+    except ValueError:
+        return False
+
+
 def find_tntp_files(folder: str | os.PathLike[str]) -> TntpFiles:
     """Find the net and node-coordinate files in a TNTP folder and guess how to read them.
 
@@ -77,7 +89,9 @@ def find_tntp_files(folder: str | os.PathLike[str]) -> TntpFiles:
     ``data/tntp``, else from the README's ``## Units`` section (``Coordinates: ..., feet``,
     ``Distance: miles``), else from the coordinate ranges (``lonlat`` when every x is in
     [-180, 180] and every y in [-90, 90] — planar coordinates near the origin pass this test
-    too, so check ``source``).
+    too, so check ``source``; :func:`check_units` cross-checks them). Outside :data:`KNOWN_TNTP`,
+    zone connectors are dropped when the header's ``<FIRST THRU NODE>`` is above 1 (zones are
+    pure centroids).
 
     Raises
     ------
@@ -108,17 +122,18 @@ def find_tntp_files(folder: str | os.PathLike[str]) -> TntpFiles:
         return TntpFiles(net, node, crs, cu, lu, drop, "known", note)
     units = _readme_units(folder)
     lu = _unit_in(units.get("Distance", "")) or "mi"
+    drop = _zones_are_centroids(net)
     coord_text = units.get("Coordinates", "")
     if coord_text:
         named = _unit_in(coord_text)
         if named is not None:
-            return TntpFiles(net, node, "xy", named, lu, False, "readme", f"README: Coordinates: {coord_text}")
+            return TntpFiles(net, node, "xy", named, lu, drop, "readme", f"README: Coordinates: {coord_text}")
         if any(w in coord_text.lower() for w in ("wgs", "lat", "lon", "degree")):
-            return TntpFiles(net, node, "lonlat", "m", lu, False, "readme",
+            return TntpFiles(net, node, "lonlat", "m", lu, drop, "readme",
                              f"README: Coordinates: {coord_text}")
     xy = read_nodes(node).values()
     lonlat = all(-180 <= x <= 180 and -90 <= y <= 90 for x, y in xy)
-    return TntpFiles(net, node, "lonlat" if lonlat else "xy", "m", lu, False, "guess",
+    return TntpFiles(net, node, "lonlat" if lonlat else "xy", "m", lu, drop, "guess",
                      "units guessed from coordinate ranges only; check them")
 
 
