@@ -181,7 +181,7 @@ class Pricer:
             if dead[i]:
                 continue
             steps += 1
-            if steps & 1023 == 0 and time.perf_counter() > deadline:
+            if steps & 63 == 0 and time.perf_counter() > deadline:
                 raise OutOfTime
             rp, mem, v = P[i], M[i], V[i]
             first = no_return and v == start

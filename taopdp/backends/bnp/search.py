@@ -35,6 +35,8 @@ INT_TOL = 1e-6
 OBJ_TOL = 1e-6
 #: share of the time limit kept for the final restricted MIP
 RESERVE = 0.1
+#: seconds the final restricted MIP gets even when the search overran its share
+MIN_FINAL_MIP = 0.2
 
 
 @dataclass
@@ -229,7 +231,7 @@ class BranchAndPrice:
                     last_mip = self.nodes
         except OutOfTime:
             self.deadline = self.final_deadline
-            self._incumbent_mip(self._left(), math.inf)
+            self._incumbent_mip(max(self._left(), MIN_FINAL_MIP), math.inf)
             pending = max((n.bound for n in open_), default=-math.inf)
             return False, max(self.best, pending, self._current)
         return True, max(self.best, self.pruned)
