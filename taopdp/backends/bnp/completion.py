@@ -27,7 +27,22 @@ GRID = 256
 
 
 class CompletionBound:
-    """Table ``ub[g]`` bounding the reduced profit collectable after time ``g·step``."""
+    """Table ``ub[g]`` bounding the reduced profit collectable after time ``g·step``.
+
+    Parameters
+    ----------
+    groups
+        Per arc, its item (undirected pair, or head vertex).
+    alpha, beta
+        Per arc, reduced value ``α`` and decay slope ``β`` (the arc is worth ``α − β z``).
+    dt
+        Per arc, its flight time.
+    weight
+        Per arc, the flight time its item costs in the knapsack (``dt``, or the head vertex's
+        half arc in + arc out).
+    limit
+        The flight-time limit ``T`` (eq. 8).
+    """
 
     def __init__(self, groups: np.ndarray, alpha: np.ndarray, beta: np.ndarray, dt: np.ndarray,
                  weight: np.ndarray, limit: float) -> None:

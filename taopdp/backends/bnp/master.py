@@ -61,7 +61,21 @@ class BranchRow:
 
 
 class Master:
-    """One node's LP (or the restricted MIP) over a set of columns."""
+    """One node's LP (or the restricted MIP) over a set of columns.
+
+    Parameters
+    ----------
+    counts
+        UAVs per class (right-hand side of the convexity rows).
+    pair_rows, vertex_rows
+        Pairs (eq. 5) and non-depot vertices (VERTEX_ONCE) with an at-most-once row.
+    branch
+        The node's branching rows.
+    big_m
+        Penalty of the artificial columns.
+    artificial
+        Add one artificial column per class (LP); the restricted MIP has none.
+    """
 
     def __init__(self, counts: list[int], pair_rows: list[int], vertex_rows: list[int],
                  branch: list[BranchRow], big_m: float, artificial: bool = True) -> None:

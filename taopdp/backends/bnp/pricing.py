@@ -111,7 +111,28 @@ class Pricer:
 
     def price(self, alpha: list[float], sigma: float, banned: frozenset[int], deadline: float,
               heuristic: bool, max_columns: int = 30) -> Priced:
-        """Best elementary columns of reduced profit > RC_EPS (``banned``: arcs closed at this node)."""
+        """Best elementary columns of reduced profit > RC_EPS.
+
+        Parameters
+        ----------
+        alpha
+            Per arc, the terms' value minus the duals of the rows it touches (eqs. 1 and 5).
+        sigma
+            Dual of the class's convexity row (one route per UAV).
+        banned
+            Arcs closed at this branch-and-price node.
+        deadline
+            ``time.perf_counter()`` value after which :class:`OutOfTime` is raised.
+        heuristic
+            Restricted label sets (few labels per vertex, no memory in the dominance).
+        max_columns
+            At most this many columns are returned.
+
+        Returns
+        -------
+        Priced
+            The columns; ``best`` bounds every elementary route's reduced profit when ``exact``.
+        """
         net = self.net
         mask = np.ones(net.n_arcs, dtype=bool)
         if banned:

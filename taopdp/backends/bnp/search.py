@@ -59,7 +59,17 @@ class Node:
 
 
 class BranchAndPrice:
-    """The search for one solve (see the module docstring)."""
+    """The search for one solve (see the module docstring).
+
+    Parameters
+    ----------
+    data
+        The problem data of the solve (declaration, per-UAV bounds).
+    deadline
+        ``time.perf_counter()`` value of the time limit (``inf``: none).
+    gap
+        Relative gap at which a node is pruned (0: prove optimality).
+    """
 
     def __init__(self, data: ProblemData, deadline: float, gap: float) -> None:
         self.data = data
@@ -196,7 +206,15 @@ class BranchAndPrice:
 
     # -- the search ----------------------------------------------------------------------------
     def run(self) -> tuple[bool, float]:
-        """Search until proven or out of time; (finished, upper bound)."""
+        """Search until proven or out of time.
+
+        Returns
+        -------
+        tuple of (bool, float)
+            Whether the tree was exhausted, and an upper bound on the objective without the
+            plan constant (valid also on a time limit: the best of the incumbent, the open
+            nodes' bounds and the current node's Lagrangian bound).
+        """
         open_: list[Node] = []
         seq = 0
         root = Node(-math.inf, seq, math.inf)
