@@ -18,10 +18,13 @@ import json
 import logging
 import math
 import os
+import signal
 import socket
+import threading
 import time
 import uuid
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -353,9 +356,12 @@ def _run_dask(todo, instance, gt, client, scheduler, workers, processes, run_fn,
                 n = workers or os.cpu_count() or 1
                 # CRITICAL: the shutdown races of a LocalCluster log harmless ERROR tracebacks (a worker's
                 # heartbeat to the closed scheduler); a failing run still surfaces through its future.
-                own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
-                                           dashboard_address=None, silence_logs=logging.CRITICAL)
-                own_client = client = Client(own_cluster)
+                # Worker processes never see Ctrl-C: the client handles it. A Ctrl-C while the
+                # cluster starts is raised once it is up, so that `finally` can close it.
+                with _sigint_deferred():
+                    own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                                               dashboard_address=None, silence_logs=logging.CRITICAL)
+                    own_client = client = Client(own_cluster)
         n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
         # Instance and ground truth go to every worker once; each task carries only its RunSpec.
         # Fresh keys per call (hash=False, a token in the task keys): a grid stopped and restarted in the
@@ -384,6 +390,38 @@ def _run_dask(todo, instance, gt, client, scheduler, workers, processes, run_fn,
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+@contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """While the embedded cluster starts: workers that never see SIGINT, and a Ctrl-C held back.
+
+    SIGINT is blocked in this thread (POSIX): the threads started meanwhile (Dask's event loop) and
+    the worker processes they spawn inherit the blocked signal, now and on a restart. The resource
+    tracker is started first, since its start unblocks SIGINT in the starting thread. Ctrl-C, which
+    the terminal sends to the whole process group, then reaches only the client, which keeps the
+    finished runs, cancels the others and closes the cluster (:func:`_run_dask`): no worker dies
+    mid-solve with its own KeyboardInterrupt traceback (or CP-SAT's ``std::bad_function_call``).
+    A Ctrl-C during the start is held back and raised as :class:`KeyboardInterrupt` once the
+    cluster is up (so that it can be closed). Main thread only; elsewhere nothing changes.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    caught: list[int] = []
+    old_handler = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if hasattr(signal, "pthread_sigmask") else None
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old_handler)
+        if old_mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
+    if caught:
+        raise KeyboardInterrupt
 
 
 def _collect(fut, run_key_pair, finish, failures, notify) -> None:
