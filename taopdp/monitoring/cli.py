@@ -242,6 +242,7 @@ def run_cmd(
     if dataset is None:
         raise MonitoringCliError("--dataset is required (a ground-truth .npz or synthetic), unless --live")
     gt = dataset_from_spec(dataset, inst)
+    typer.echo(f"decay c = {inst.decay:g} s (instance {inst.name})", err=True)
     selected = parse_flight_selection(plot_flights, flights)
     ckpt = paths["checkpoint"]
     if fresh:
