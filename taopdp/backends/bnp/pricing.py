@@ -48,7 +48,8 @@ class OutOfTime(Exception):
 class Priced:
     """Outcome of one pricing call: elementary columns (arc lists) with their reduced profits.
 
-    ``best`` bounds the reduced profit of every elementary route (valid when ``exact``).
+    ``best`` bounds the reduced profit of every elementary route: the labelling's maximum when
+    ``exact``, else the completion bound of the whole route.
     """
 
     columns: list[tuple[tuple[int, ...], float]]
@@ -131,7 +132,7 @@ class Pricer:
         Returns
         -------
         Priced
-            The columns; ``best`` bounds every elementary route's reduced profit when ``exact``.
+            The columns; ``best`` bounds every elementary route's reduced profit.
         """
         net = self.net
         mask = np.ones(net.n_arcs, dtype=bool)
@@ -160,6 +161,8 @@ class Pricer:
                         self.ng[u] |= self.bit[v]
             rounds += 1
             if columns or not cycles or (heuristic and rounds >= HEURISTIC_ROUNDS):
+                if heuristic:                             # the completion bound from s at time 0
+                    best = bound.at(0.0) - sigma
                 return Priced(columns, best, not heuristic, labels)
 
     def _repeated(self, arcs: tuple[int, ...]) -> list[tuple[int, list[int]]] | None:

@@ -2,9 +2,10 @@
 
 At a node the restricted master (:mod:`.master`) and the pricing (:mod:`.pricing`) alternate
 until no elementary route of positive reduced profit is left; the LP value is then the node's
-bound. Before that, every round whose pricing was exact for all classes gives the Lagrangian
-(Farley-type) bound ``z_RMP + Σ_g m_g · max(0, best reduced profit of g)``, so a valid upper
-bound is known at every moment (Boussier, Feillet & Gendreau 2007). Branching follows the same
+bound. Before that, every round gives the Lagrangian (Farley-type) bound
+``z_RMP + Σ_g m_g · max(0, bound on the reduced profit of g)`` (the exact labelling's maximum, or
+the completion bound of a whole route after a heuristic pricing), so a valid upper bound is known
+at every moment (Boussier, Feillet & Gendreau 2007). Branching follows the same
 paper: first on the use of a pair (eq. 5) or vertex by a class, then on the flow of one arc by a
 class; the down branch closes the pair / vertex / arc in that class's pricing network, the up
 branch is a row of the master whose dual enters the pricing. Incumbents come from integral node
@@ -274,9 +275,8 @@ class BranchAndPrice:
             if not ok:
                 return -math.inf, None, master
             new, lagrange = self._price(master, y, rows, banned)
-            if lagrange is not None:
-                bound = min(bound, self._round(obj + lagrange + RC_EPS * m_total))
-                self._current = min(self._current, bound)
+            bound = min(bound, self._round(obj + lagrange + RC_EPS * m_total))
+            self._current = min(self._current, bound)
             if not new:
                 bound = min(bound, self._round(obj + RC_EPS * m_total))
                 break
@@ -307,13 +307,12 @@ class BranchAndPrice:
         return [frozenset(s) for s in out]
 
     def _price(self, master: Master, y: list[float], rows: list[BranchRow],
-               banned: list[frozenset[int]]) -> tuple[list[Column], float | None]:
-        """New columns, and Σ_g m_g max(0, best reduced profit) when every class was priced exactly."""
+               banned: list[frozenset[int]]) -> tuple[list[Column], float]:
+        """New columns, and Σ_g m_g max(0, bound on the reduced profit of g's routes)."""
         yext = np.append(np.asarray(y), 0.0)
         sigma, _, _, rho = master.duals(y)
         new: list[Column] = []
         lagrange = 0.0
-        exact_all = True
         for g, c in enumerate(self.classes):
             net = c.net
             alpha = np.asarray(net.value) - yext[c.pair_pos] - yext[c.vertex_pos]
@@ -324,15 +323,12 @@ class BranchAndPrice:
             found = c.pricer.price(alpha, sigma[g], banned[g], self.deadline, heuristic=True)
             if not found.columns:
                 found = c.pricer.price(alpha, sigma[g], banned[g], self.deadline, heuristic=False)
-            if found.exact:
-                lagrange += self.counts[g] * max(0.0, found.best)
-            else:
-                exact_all = False
+            lagrange += self.counts[g] * max(0.0, found.best)
             for arcs, _ in found.columns:
                 col = self._add_column(g, arcs)
                 if col is not None:
                     new.append(col)
-        return new, (lagrange if exact_all else None)
+        return new, lagrange
 
     @staticmethod
     def _row_arcs(net: PricingNetwork, r: BranchRow) -> np.ndarray:
