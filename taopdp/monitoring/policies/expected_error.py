@@ -227,16 +227,12 @@ class ExpectedError(Policy):
     name = "expected-error"
     summary = "TAOP-DP, w = expected reduction of the summed |x - x_hat| over the next max(T_h, v)"
 
-    def __init__(self, model: str | Path | dict | ErrorModel, horizon: str | float = "staleness",
-                 solve: str = "taop-dp") -> None:
+    def __init__(self, model: str | Path | dict | ErrorModel, horizon: str | float = "staleness") -> None:
         if not (horizon in ("staleness", "flight") or (isinstance(horizon, (int, float))
                                                       and not isinstance(horizon, bool) and horizon > 0)):
             raise CurveError(f"expected-error: horizon must be 'staleness', 'flight' or seconds > 0, "
                              f"got {horizon!r}")
         self.horizon = horizon
-        if solve not in ("taop-dp", "taop"):
-            raise CurveError(f"expected-error: solve must be 'taop-dp' or 'taop', got {solve!r}")
-        self.formulation = solve
         if isinstance(model, ErrorModel):
             self.model = model
         elif isinstance(model, dict):
@@ -248,6 +244,8 @@ class ExpectedError(Policy):
         return expected_error_weights(self.model, inputs, self.horizon)
 
     def params(self) -> dict[str, Any]:
+        # "solve" names the formulation (always P1 here; kept so that the run keys of the shipped
+        # results stay those of the grid that produced them)
         return {"model": self.model.to_dict(), "horizon": self.horizon, "solve": self.formulation}
 
 

@@ -32,5 +32,7 @@ class InfoGain(Ours):
         if inputs.observed is not None:
             covered = np.zeros(w.size, bool) if inputs.covered is None else np.asarray(inputs.covered, bool)
             none = ~np.asarray(inputs.observed, bool) & ~covered
-            w = np.where(none, np.asarray(inputs.demand, float) * self.curve.prior_bits, w)
+            curve = self.curve
+            assert isinstance(curve, InfoCurve)  # checked in __init__
+            w = np.where(none, np.asarray(inputs.demand, float) * curve.prior_bits, w)
         return w
