@@ -34,6 +34,7 @@ def test_experiment_cli_writes_tables_and_figures(tmp_path):
     res = CliRunner().invoke(_app(), args)
     assert res.exit_code == 0, res.output
     assert "8 of 8 runs finished (8 executed, 0 from the cache)" in res.output
+    assert "decay c = 900 s" in res.output  # the decay constant in use, one line on start (issue 11)
     for name in ("results.csv", "results.parquet", "table.md", "table.csv", "summary.csv", "mae-edge.csv",
                  "mae-flight.csv", "grid.json", "mae-bar.png", "mae-scenario.png", "mae-edge.png",
                  "mae-iteration.png"):
