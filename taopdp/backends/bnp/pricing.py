@@ -20,6 +20,7 @@ Feillet & Gendreau 2007; ng-routes of Baldacci, Mingozzi & Roberti 2011):
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import math
 import time
@@ -195,8 +196,11 @@ class Pricer:
         T, P, M, V, PAR, ARC = [0.0], [0.0], [bit[start]], [start], [-1], [-1]
         FIRST = [False]                   # label one arc after s, which cannot close the tour
         dead = [False]
-        buckets: dict[int, list[int]] = {v: [] for v in out}
-        buckets[start].append(0)
+        # labels per vertex: waiting in the heap, and extended already (by decreasing profit)
+        pending: dict[int, list[int]] = {v: [] for v in out}
+        done: dict[int, list[int]] = {v: [] for v in out}
+        pending[start].append(0)
+        profit_of = P.__getitem__
         heap = [(0.0, 0)]
         ends = []
         steps = 0
@@ -204,6 +208,8 @@ class Pricer:
             t, i = heapq.heappop(heap)
             if dead[i]:
                 continue
+            pending[V[i]].remove(i)
+            bisect.insort(done[V[i]], i, key=lambda o: -profit_of(o))
             steps += 1
             if steps & 63 == 0 and time.perf_counter() > deadline:
                 raise OutOfTime
@@ -233,8 +239,17 @@ class Pricer:
                 if rp2 + (ub[g] if g < n_grid else 0.0) <= thr:
                     continue
                 mem2 = (mem & ng[j]) | bj | keep_v        # the previous vertex too: no i -> j -> i
-                keep = buckets[j]
                 dominated = False
+                settled = done[j]
+                for o in settled:                          # T[o] <= t <= t2
+                    if P[o] < rp2:
+                        break
+                    if (heuristic or M[o] & ~mem2 == 0) and FIRST[o] <= first:
+                        dominated = True
+                        break
+                if dominated:
+                    continue
+                keep = pending[j]
                 kills = None
                 for o in keep:
                     if T[o] <= t2:
@@ -248,12 +263,15 @@ class Pricer:
                     continue
                 if kills:
                     keep = [o for o in keep if not dead[o]]
-                if heuristic and len(keep) >= HEURISTIC_WIDTH:
-                    worst = min(keep, key=P.__getitem__)
+                if heuristic and len(keep) + len(settled) >= HEURISTIC_WIDTH:
+                    worst = min(keep + settled[-1:], key=profit_of)
                     if P[worst] >= rp2:
                         continue
-                    dead[worst] = True
-                    keep.remove(worst)
+                    if settled and worst == settled[-1]:
+                        settled.pop()
+                    else:
+                        dead[worst] = True
+                        keep.remove(worst)
                 n = len(T)
                 T.append(t2)
                 P.append(rp2)
@@ -264,7 +282,7 @@ class Pricer:
                 FIRST.append(first)
                 dead.append(False)
                 keep.append(n)
-                buckets[j] = keep
+                pending[j] = keep
                 heapq.heappush(heap, (t2, n))
         paths = []
         seen = set()
