@@ -87,7 +87,9 @@ def parse_links(text: str, src: str = "<text>") -> list[TntpLink]:
     lines = text.splitlines()
     rows = list(_rows(text))
     if not rows:
-        raise InstanceError(src, "", "no links found")
+        announced = parse_metadata(text).get("NUMBER OF LINKS")
+        raise InstanceError(src, "", "no links found" + (f" although the header announces {announced} "
+                                                          "(<NUMBER OF LINKS>; file truncated?)" if announced else ""))
     width = len(rows[0][1])
     terminated = [";" in lines[no - 1] for no, _ in rows]
     want_semicolon = terminated[0] or sum(terminated) * 2 > len(rows)
