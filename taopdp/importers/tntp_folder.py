@@ -17,7 +17,9 @@ class TntpFiles(NamedTuple):
     The first four fields are the arguments :func:`~taopdp.importers.instance_from_tntp` needs
     most; the others are its defaults for this network. ``source`` says where the units come
     from: ``"known"`` (the table :data:`KNOWN_TNTP`, checked by hand), ``"readme"`` (the
-    folder's README ``## Units``) or ``"guess"`` (coordinate ranges only — check it).
+    folder's README ``## Units``), ``"guess"`` (coordinate ranges only — check it) or
+    ``"inferred"`` (:func:`check_units` found the reading that makes coordinates and length column
+    agree).
     """
 
     net_file: Path
