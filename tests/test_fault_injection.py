@@ -303,3 +303,32 @@ def test_import_tntp_refuses_damaged_files(case):
             return
         assert_one_line_error(code, err, "SiouxFalls_")
         assert not out.exists()
+
+
+def _numeric_options():
+    """``(command path, option)`` of every int/float option of the ``taopdp`` command tree."""
+    import typer
+
+    from taopdp.cli import app
+
+    found = []
+
+    def walk(cmd, path):
+        for name, sub in getattr(cmd, "commands", {}).items():
+            walk(sub, f"{path} {name}".strip())
+        for p in getattr(cmd, "params", []):
+            td = getattr(p, "type_descriptor", None)
+            ann = getattr(td, "annotation", None) if td is not None else None
+            kind = getattr(getattr(p, "type", None), "name", None)
+            if ann in (int, float) or kind in ("integer", "float"):
+                found.append((path, p.opts[0], p.callback is not None))
+
+    walk(typer.main.get_command(app), "")
+    return found
+
+
+def test_every_numeric_option_is_range_checked():
+    """A new int/float option without a range check (taopdp.cli_options) fails here."""
+    found = _numeric_options()
+    assert len(found) >= 40 and {"solve", "run", "import-tntp", "calibrate"} <= {p for p, _, _ in found}
+    assert [(p, o) for p, o, ok in found if not ok] == []
