@@ -3,7 +3,7 @@
 Two tables, one JSON line per run (and a summary on stderr)::
 
     .venv/bin/python benchmarks/bench_bnp.py cities --limit 60          # Sioux, Anaheim, Berlin, Chicago
-    .venv/bin/python benchmarks/bench_bnp.py chao --limit 60 [--only p1 p2] > chao.jsonl
+    .venv/bin/python benchmarks/bench_bnp.py chao --limit 60 [--only p1 p2] [--budgets abc] > chao.jsonl
 
 ``cities``: taop-dp (and taop on Sioux Falls) with the shipped 2-UAV instances: objective,
 bound, gap, root bound, columns, nodes, wall time. ``chao``: the Chao, Golden & Wasil (1996) TOP
@@ -50,12 +50,13 @@ def cities(limit: float) -> None:
         print(json.dumps(row), flush=True)
 
 
-def chao(limit: float, only: list[str]) -> None:
+def chao(limit: float, only: list[str], budgets: str) -> None:
     from taopdp.importers import instance_from_chao
 
     with open(CHAO / "known_values.csv") as fh:
         known = {r["instance"]: (float(r["best_known"]), r["is_optimal"]) for r in csv.DictReader(fh)}
-    names = sorted(n for n in known if not only or any(n.startswith(p + ".") for p in only))
+    names = sorted(n for n in known if (not only or any(n.startswith(p + ".") for p in only))
+                   and (not budgets or n.rsplit(".", 1)[1] in budgets))
     proven = at_best = 0
     times = []
     for name in names:
@@ -76,12 +77,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("table", choices=("cities", "chao"))
     ap.add_argument("--limit", type=float, default=60.0, help="time limit per instance (s)")
-    ap.add_argument("--only", nargs="*", default=[], help="Chao families, e.g. p1 p2")
+    ap.add_argument("--only", nargs="*", default=[], help="Chao families, e.g. p1 p2 (or p4.2)")
+    ap.add_argument("--budgets", default="", help="Chao budget letters to keep, e.g. abcde (default: all)")
     args = ap.parse_args()
     if args.table == "cities":
         cities(args.limit)
     else:
-        chao(args.limit, args.only)
+        chao(args.limit, args.only, args.budgets)
 
 
 if __name__ == "__main__":

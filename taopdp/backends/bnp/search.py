@@ -37,7 +37,7 @@ OBJ_TOL = 1e-6
 #: share of the time limit kept for the final restricted MIP
 RESERVE = 0.1
 #: seconds the final restricted MIP gets even when the search overran its share
-MIN_FINAL_MIP = 0.2
+MIN_FINAL_MIP = 1.0
 
 
 @dataclass
@@ -94,15 +94,22 @@ class BranchAndPrice:
         self.integral = all(s == 0.0 and v == round(v) for c in self.classes
                             for v, s in zip(c.net.value, c.net.slope, strict=True))
         self.pool: list[Column] = []
-        self._seen: set[tuple[int, tuple[int, ...]]] = set()
+        self._by_key: dict[tuple[int, tuple[int, ...]], Column] = {}
         self.best = -math.inf
         self.best_cols: list[tuple[Column, int]] | None = None
         self.nodes = 0
         self.root_bound: float | None = None
         self.mip_runs = 0
         self.pruned = -math.inf                     # largest bound of a node pruned by the gap
-        for g, arcs in self._initial_routes():
+        routes, disjoint = self._initial_routes()
+        for g, arcs in routes:
             self._add_column(g, arcs)
+        if disjoint:                                  # a first incumbent: the quickest routes
+            chosen: dict[Column, int] = {}
+            for g, arcs in routes:
+                col = self._by_key[g, arcs]
+                chosen[col] = chosen.get(col, 0) + 1
+            self._record_choice(list(chosen.items()))
 
     # -- setup ---------------------------------------------------------------------------------
     def _classes(self) -> list[UavClass]:
@@ -135,17 +142,22 @@ class BranchAndPrice:
             c.pair_pos = np.array([pair_at.get(p, sentinel) for p in c.net.pair], dtype=np.int64)
             c.vertex_pos = np.array([vertex_at.get(h, sentinel) for h in c.net.head], dtype=np.int64)
 
-    def _initial_routes(self) -> list[tuple[int, tuple[int, ...]]]:
+    def _initial_routes(self) -> tuple[list[tuple[int, tuple[int, ...]]], bool]:
         """One quickest route per UAV, each avoiding the pairs / vertices of the earlier ones
-        (eq. 5 / VERTEX_ONCE) when it can; the stay route of a closed tour."""
+        (eq. 5 / VERTEX_ONCE) when it can; the stay route of a closed tour. Also whether these
+        routes form a plan (one each, rules kept)."""
         out, used_pairs, used_vertices = [], set(), set()
+        disjoint = True
         for g, c in enumerate(self.classes):
             net = c.net
-            if net.start == net.end:
-                out.append((g, ()))
-                continue
             for _ in c.uavs:
-                arcs = self._quickest(net, used_pairs, used_vertices) or self._quickest(net, set(), set())
+                if net.start == net.end:
+                    out.append((g, ()))
+                    continue
+                arcs = self._quickest(net, used_pairs, used_vertices)
+                if arcs is None:
+                    disjoint = False
+                    arcs = self._quickest(net, set(), set())
                 if arcs is None:
                     break
                 out.append((g, arcs))
@@ -153,7 +165,7 @@ class BranchAndPrice:
                     used_pairs.update(net.pair[a] for a in arcs)
                 if self.vertex_once:
                     used_vertices.update(net.head[a] for a in arcs[:-1])
-        return out
+        return out, disjoint and len(out) == sum(self.counts)
 
     @staticmethod
     def _quickest(net: PricingNetwork, pairs: set[int], vertices: set[int]) -> tuple[int, ...] | None:
@@ -183,17 +195,17 @@ class BranchAndPrice:
         return tuple(arcs) if net.route_cost(arcs)[1] <= net.bounds.limit else None
 
     def _add_column(self, g: int, arcs: tuple[int, ...]) -> Column | None:
-        if (g, arcs) in self._seen:
+        if (g, arcs) in self._by_key:
             return None
         net = self.classes[g].net
         cost, t = net.route_cost(arcs)
         if t > net.bounds.limit:
             return None
-        self._seen.add((g, arcs))
         heads = [net.head[a] for a in arcs]
         col = Column(g, arcs, tuple(net.edge[a] for a in arcs), (net.start, *heads), cost,
                      frozenset(net.pair[a] for a in arcs), frozenset(h for h in heads if h not in self.depots))
         self.pool.append(col)
+        self._by_key[g, arcs] = col
         return col
 
     def trivial_bound(self) -> float:
@@ -375,7 +387,10 @@ class BranchAndPrice:
                 (BranchRow(g, kind, key, float(math.ceil(f)), INF),)]
 
     def _record(self, master: Master, x: list[float]) -> None:
-        chosen = [(c, round(v)) for c, v in zip(master.columns, x, strict=True) if c is not None and v > 0.5]
+        self._record_choice([(c, round(v)) for c, v in zip(master.columns, x, strict=True)
+                             if c is not None and v > 0.5])
+
+    def _record_choice(self, chosen: list[tuple[Column, int]]) -> None:
         value = sum(c.cost * n for c, n in chosen)
         if value > self.best:
             self.best, self.best_cols = value, chosen
