@@ -141,6 +141,10 @@ class LiveSession:
         self._row = {e: i for i, e in enumerate(self.edges)}
         self._length = [e.length for e in net.edges]
         self._speeds: list[list[float]] = [[] for _ in self.edges]
+        self._added: dict[str, int] = {}  # scheduled stops given to SUMO so far, per bus
+        # per stop: the last earlier route index with the same edge (-1: none); see _give_stops
+        self._add_after = {ln.uav: [max((j for j in range(s.route_index) if ln.edges[j] == ln.edges[s.route_index]),
+                                        default=-1) for s in ln.stops] for ln in (lines or ())}
 
     # -- segments --------------------------------------------------------------------------------
 
@@ -192,8 +196,21 @@ class LiveSession:
             ls.route.add(rid, list(line.edges))
         ls.vehicle.add(line.vehicle, rid, typeID=BUS_VTYPE, depart=f"{line.depart:.2f}", departPos="0",
                        departSpeed="0", departLane="0")
-        for s in line.stops:
-            ls.vehicle.setBusStop(line.vehicle, s.stop_id, duration=line.dwell, until=s.until)
+        self._added[line.uav] = 0
+        self._give_stops(line.uav, 0)
+
+    def _give_stops(self, uav: str, idx: int) -> None:
+        """Give the bus (in order) every scheduled stop whose edge has no occurrence left between the
+        bus (route index ``idx``) and the stop: SUMO resolves a stop to the first occurrence of its
+        edge ahead of the vehicle, and the looping lines pass their stop edges more than once."""
+        line = self._line[uav]
+        k = self._added.get(uav, len(line.stops))
+        after = self._add_after[uav]
+        while k < len(line.stops) and after[k] < idx:
+            s = line.stops[k]
+            self._ls.vehicle.setBusStop(line.vehicle, s.stop_id, duration=line.dwell, until=s.until)
+            k += 1
+        self._added[uav] = k
 
     def step_to(self, t: float) -> None:
         """Advance the simulation to time ``t`` (≤ the segment end) in 1-s steps."""
@@ -288,6 +305,8 @@ class LiveSession:
                 continue
             idx = ls.vehicle.getRouteIndex(line.vehicle)
             stopped = bool(ls.vehicle.getStopState(line.vehicle) & 1)
+            if self._added.get(line.uav, 0) < len(line.stops):
+                self._give_stops(line.uav, idx)
             prev = self._track.get(line.uav, (idx, False))
             if idx != prev[0]:
                 for i in range(prev[0], idx):  # edges done since the last step
@@ -300,6 +319,7 @@ class LiveSession:
         rec = self.passages[uav].setdefault(i, [arrive, None])
         if rec[1] is None:
             rec[1] = depart
+
         if uav in self.meetings:
             self.meetings[uav] = [m for m in self.meetings[uav] if int(m[0]) != i]
 
@@ -352,7 +372,8 @@ class LiveSession:
         """Route indices of the scheduled stops the bus has not left yet."""
         line = self._line[uav]
         done = self.passages[uav]
-        left = [s.route_index for s in line.stops if not (s.route_index in done and done[s.route_index][1] is not None)]
+        given = line.stops[: self._added.get(uav, 0)]
+        left = [s.route_index for s in given if not (s.route_index in done and done[s.route_index][1] is not None)]
         return sorted(left + [int(m[0]) for m in self.meetings.get(uav, [])])
 
     # -- flows -----------------------------------------------------------------------------------
@@ -374,7 +395,8 @@ class LiveSession:
         """The session's bookkeeping besides the SUMO state (for the run checkpoint)."""
         return {"passages": {u: {str(i): v for i, v in p.items()} for u, p in self.passages.items()},
                 "meetings": self.meetings, "track": {u: list(v) for u, v in self._track.items()},
-                "held": sorted(self._held), "complete_until": self.complete_until, "speeds": self._speeds}
+                "held": sorted(self._held), "complete_until": self.complete_until, "speeds": self._speeds,
+                "added": self._added}
 
     def restore(self, d: dict, counts: np.ndarray) -> None:
         """Undo :meth:`to_dict` (and the counts so far) after loading a state."""
@@ -384,6 +406,7 @@ class LiveSession:
         self._held = set(d["held"])
         self.complete_until = int(d["complete_until"])
         self._speeds = [list(v) for v in d["speeds"]]
+        self._added = {u: int(k) for u, k in d["added"].items()}
         self.counts[:, : counts.shape[1]] = counts
 
 

@@ -76,12 +76,12 @@ SCRIPT = textwrap.dedent("""
     from taopdp.simulation.runner import RunConfig
     inst_path, work = sys.argv[1], sys.argv[2]
     inst = load_instance(inst_path)
-    cfg = RunConfig(instance=inst_path, hours=1.0, warmup_hours=0, dua_iterations=0, scale=0.01, seed=4,
+    cfg = RunConfig(instance=inst_path, hours=2.5, warmup_hours=0, dua_iterations=0, scale=0.005, seed=4,
                     workdir=work, output=work + "/x.npz")
-    lines = bus_lines(inst, t0=0.0, legs=2, dwell=30.0)
-    s = LiveSession(cfg, lines, t0=0.0, n_intervals=6)
+    lines = bus_lines(inst, t0=0.0, legs=5, dwell=30.0)
+    s = LiveSession(cfg, lines, t0=0.0, n_intervals=15)
     state = None
-    for h in range(2):
+    for h in range(5):
         s.open(h * 1800.0, (h + 1) * 1800.0, state)
         s.step_to((h + 1) * 1800.0)
         state = s.config.work_dir / f"st{h}.xml.gz"
@@ -92,6 +92,8 @@ SCRIPT = textwrap.dedent("""
 
 
 def test_buses_run_and_stop_at_each_rendezvous(tmp_path):
+    """Five legs (the loops pass their stop edges again in the second loop) in light traffic: every
+    bus is early at every stop, waits for its timetable and dwells."""
     p = subprocess.run([sys.executable, "-c", SCRIPT, str(SIOUX_GV), str(tmp_path)], capture_output=True,
                        text=True, env=sumo_environ(), timeout=300, cwd=ROOT)
     assert p.returncode == 0, p.stderr
@@ -99,7 +101,7 @@ def test_buses_run_and_stop_at_each_rendezvous(tmp_path):
     assert all(c > 0 for c in out["counts"])         # traffic is counted in every interval
     for ln in out["lines"]:
         passages = out["passages"][ln["uav"]]
-        # the bus passed every route edge before its second stop, in order of time
+        # the bus passed every route edge up to its last stop, in order of time
         last_stop = ln["stops"][-1]["route_index"]
         times = [passages[str(i)][0] for i in range(last_stop + 1)]
         assert times == sorted(times)
@@ -109,5 +111,5 @@ def test_buses_run_and_stop_at_each_rendezvous(tmp_path):
             assert arr < s["until"]
             if dep is not None:
                 assert dep >= s["until"] - 1 and dep - arr >= 30 - 1
-        first = ln["stops"][0]
-        assert passages[str(first["route_index"])][1] is not None   # left its first stop
+        for s in ln["stops"][:-1]:
+            assert passages[str(s["route_index"])][1] is not None   # left every stop but the last
