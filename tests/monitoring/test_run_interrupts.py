@@ -7,7 +7,7 @@ command without interrupt and compares ``run.json`` without timings
 (:meth:`~taopdp.monitoring.records.RunResult.comparable`) with a clean uninterrupted run.
 
 The normal suite runs a few trials per backend; ``test_interrupt_resume_many`` (slow) runs more.
-``python tests/monitoring/test_interrupts.py [TRIALS]`` prints the counts per backend.
+``python tests/monitoring/test_run_interrupts.py [TRIALS]`` prints the counts per backend.
 """
 
 from __future__ import annotations
