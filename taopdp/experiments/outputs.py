@@ -205,6 +205,10 @@ def write_grid_outputs(result: GridResult, outdir: str | Path, spec: GridSpec | 
         text("table.md", "table_md", tables.table_markdown(piv, title))
         text("table.csv", "table_csv", tables.table_csv(piv))
         text("summary.csv", "summary_csv", _csv(tables.summary(table)))
+        from taopdp.analysis.statistics import write_statistics
+
+        for key, path in write_statistics(table, out, title).items():     # 95 % intervals, paired diffs
+            paths[f"statistics_{key}"] = path
     paper = None
     if spec is not None and spec.paper and not piv.empty:
         paper = tables.paper_frame(spec.paper, [round(100 * c, 6) for c in spec.coverages])

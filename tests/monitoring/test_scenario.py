@@ -65,5 +65,5 @@ def test_bad_scenarios(tmp_path, changes, message):
 
 def test_instance_path_is_relative_to_the_scenario():
     sc = load_scenario(SCENARIOS / "paper-rerouting.json")
-    assert Path(sc.instance_path) == (SCENARIOS.parent / "sioux-gv.json").resolve()
+    assert Path(sc.instance_path) == (SCENARIOS.parent / "sioux-gv-c1800.json").resolve()   # c = T_h (issue 11)
     assert sc.flights == 1 and sc.instance.name
