@@ -11,7 +11,7 @@ import typer
 from taopdp.cli_options import at_least
 
 DEFAULT_DATASET = "instances/groundtruth/sioux-daily-24h.npz"
-DEFAULT_INSTANCE = "sioux-gv"
+DEFAULT_INSTANCE = "sioux-gv-c1800"   # the studies use c = T_h (docs/ambiguities.md)
 PAPER_POLICIES = "ours,linear,noinfo,otop-rv,otop-rv@100"
 
 
