@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import random
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -38,6 +39,8 @@ OBJ_TOL = 1e-6
 RESERVE = 0.1
 #: seconds the final restricted MIP gets even when the search overran its share
 MIN_FINAL_MIP = 1.0
+#: UAV orders tried for a first plan of quickest routes
+START_ORDERS = 24
 
 
 @dataclass
@@ -99,6 +102,7 @@ class BranchAndPrice:
         self.best_cols: list[tuple[Column, int]] | None = None
         self.nodes = 0
         self.root_bound: float | None = None
+        self.root_solved = False                         # column generation finished at the root
         self.mip_runs = 0
         self.pruned = -math.inf                     # largest bound of a node pruned by the gap
         routes, disjoint = self._initial_routes()
@@ -143,29 +147,31 @@ class BranchAndPrice:
             c.vertex_pos = np.array([vertex_at.get(h, sentinel) for h in c.net.head], dtype=np.int64)
 
     def _initial_routes(self) -> tuple[list[tuple[int, tuple[int, ...]]], bool]:
-        """One quickest route per UAV, each avoiding the pairs / vertices of the earlier ones
-        (eq. 5 / VERTEX_ONCE) when it can; the stay route of a closed tour. Also whether these
-        routes form a plan (one each, rules kept)."""
-        out, used_pairs, used_vertices = [], set(), set()
-        disjoint = True
-        for g, c in enumerate(self.classes):
-            net = c.net
-            for _ in c.uavs:
-                if net.start == net.end:
-                    out.append((g, ()))
-                    continue
-                arcs = self._quickest(net, used_pairs, used_vertices)
-                if arcs is None:
-                    disjoint = False
-                    arcs = self._quickest(net, set(), set())
+        """One quickest route per UAV, each avoiding the pairs / vertices of the routes before it
+        (eq. 5 / VERTEX_ONCE), for up to :data:`START_ORDERS` UAV orders (identity, reversed,
+        then seeded shuffles); the stay route of a closed tour. Also whether they form a plan."""
+        slots = [g for g, c in enumerate(self.classes) for _ in c.uavs]
+        orders = [list(range(len(slots))), list(reversed(range(len(slots))))]
+        rng = random.Random(0)
+        for _ in range(START_ORDERS - 2):
+            orders.append(rng.sample(range(len(slots)), len(slots)))
+        for order in orders[:START_ORDERS]:
+            routes, pairs, vertices = {}, set(), set()
+            for k in order:
+                net = self.classes[slots[k]].net
+                arcs = () if net.start == net.end else self._quickest(net, pairs, vertices)
                 if arcs is None:
                     break
-                out.append((g, arcs))
+                routes[k] = arcs
                 if self.pair_once:
-                    used_pairs.update(net.pair[a] for a in arcs)
+                    pairs.update(net.pair[a] for a in arcs)
                 if self.vertex_once:
-                    used_vertices.update(net.head[a] for a in arcs[:-1])
-        return out, disjoint and len(out) == sum(self.counts)
+                    vertices.update(net.head[a] for a in arcs[:-1])
+            else:
+                return [(slots[k], routes[k]) for k in sorted(routes)], True
+        alone = [(g, () if c.net.start == c.net.end else self._quickest(c.net, set(), set()))
+                 for g, c in enumerate(self.classes)]
+        return [(g, arcs) for g, arcs in alone if arcs is not None], False
 
     @staticmethod
     def _quickest(net: PricingNetwork, pairs: set[int], vertices: set[int]) -> tuple[int, ...] | None:
@@ -244,7 +250,7 @@ class BranchAndPrice:
                 bound, x, master = self._process(node)
                 self.nodes += 1
                 if not node.rows:
-                    self.root_bound = bound
+                    self.root_bound, self.root_solved = bound, True
                     self._incumbent_mip(0.5 * self._left(), 10.0)
                     last_mip = self.nodes
                 if x is None or bound <= self._threshold():
@@ -261,6 +267,8 @@ class BranchAndPrice:
                     self._incumbent_mip(0.25 * self._left(), 5.0)
                     last_mip = self.nodes
         except OutOfTime:
+            if self.root_bound is None:                  # the root's Lagrangian bound so far
+                self.root_bound = self._current
             self.deadline = self.final_deadline
             self._incumbent_mip(max(self._left(), MIN_FINAL_MIP), math.inf)
             pending = max((n.bound for n in open_), default=-math.inf)
@@ -395,7 +403,33 @@ class BranchAndPrice:
         if value > self.best:
             self.best, self.best_cols = value, chosen
 
+    def _greedy(self) -> None:
+        """Incumbent by packing: UAV after UAV, the best pooled route that keeps the rules with
+        the routes taken so far (eq. 5 / VERTEX_ONCE), else the quickest such route."""
+        by_cls: dict[int, list[Column]] = {}
+        for col in sorted(self.pool, key=lambda c: -c.cost):
+            by_cls.setdefault(col.cls, []).append(col)
+        pairs: set[int] = set()
+        visits: set[int] = set()
+        chosen: dict[Column, int] = {}
+        for g, c in enumerate(self.classes):
+            for _ in c.uavs:
+                pick = next((col for col in by_cls.get(g, ()) if not (col.pairs & pairs or col.visits & visits)),
+                            None)
+                if pick is None:
+                    arcs = self._quickest(c.net, pairs if self.pair_once else set(), visits)
+                    pick = None if arcs is None else (self._add_column(g, arcs) or self._by_key.get((g, arcs)))
+                if pick is None:
+                    return
+                chosen[pick] = chosen.get(pick, 0) + 1
+                if self.pair_once:
+                    pairs |= pick.pairs
+                if self.vertex_once:
+                    visits |= pick.visits
+        self._record_choice(list(chosen.items()))
+
     def _incumbent_mip(self, budget: float, cap: float) -> None:
+        self._greedy()
         limit = min(budget, cap)
         if limit <= 0.05:
             return
