@@ -1,7 +1,8 @@
 """Ctrl-C during ``taopdp experiment --workers 2`` (issue 9): clean stop, valid cache, same results.
 
 The terminal sends SIGINT to the whole process group, so each trial starts the grid in its own
-session and signals the group (client and Dask worker processes) after a seeded random delay. The
+session and signals the group (client and Dask worker processes) at a seeded random time (Linux:
+the worker processes are found in /proc). The
 interrupted grid must exit 130 with the one line ``interrupted`` (no worker traceback, no
 ``std::bad_function_call``), leave no process of its group behind, and leave a cache of complete
 JSON lines; the rerun resumes from the cache and its table equals a clean run's (timings aside).
@@ -85,12 +86,40 @@ def _group_gone(pgid: int, wait: float = 20.0) -> bool:
     return False
 
 
+#: Seconds after which ``taopdp`` handles Ctrl-C (interpreter start and ``import taopdp``, with a margin).
+STARTUP = 2.0
+
+
+def _workers_up(pgid: int, n: int = 2, wait: float = 120.0) -> bool:
+    """Wait until ``n`` Dask worker processes (multiprocessing spawn children) run in the group."""
+    t_end = time.monotonic() + wait
+    while time.monotonic() < t_end:
+        count = 0
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+                cmd = (stat.parent / "cmdline").read_bytes()
+            except OSError:
+                continue
+            count += int(fields[2]) == pgid and b"spawn_main" in cmd
+        if count >= n:
+            return True
+        time.sleep(0.05)
+    return False
+
+
 def interrupt_grid(spec: Path, folder: Path, delay: float) -> tuple[int, str, int]:
-    """Ctrl-C (SIGINT to the process group) after ``delay`` s; returns (exit code, stderr, cached rows)."""
+    """Ctrl-C (SIGINT to the process group) ``delay`` s after the 2 workers exist (when ``delay`` is
+    negative: ``STARTUP - delay`` s after the start, often while the cluster starts); returns
+    (exit code, stderr, cached rows)."""
     out = folder / "out"
     proc = subprocess.Popen(_command(spec, out, "--workers", "2"), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=_env(), start_new_session=True)
-    time.sleep(delay)
+    if delay >= 0:
+        _workers_up(proc.pid)
+        time.sleep(delay)
+    else:  # after `import taopdp` (a Ctrl-C before it is Python's own, see docs/multi-flight.md)
+        time.sleep(STARTUP - delay)
     with contextlib.suppress(ProcessLookupError):  # already finished
         os.killpg(proc.pid, signal.SIGINT)
     _, stderr = proc.communicate(timeout=180)
@@ -99,10 +128,10 @@ def interrupt_grid(spec: Path, folder: Path, delay: float) -> tuple[int, str, in
 
 
 def trials(backend: str, n: int, folder: Path, seed: int) -> list[tuple[float, int, int, bool]]:
-    """``n`` interrupt/resume trials against a clean run: (delay, exit code, cached, identical)."""
+    """``n`` interrupt/resume trials against a clean (serial) run: (delay, exit code, cached, identical)."""
     spec = _spec(folder, backend)
     t0 = time.perf_counter()
-    clean = subprocess.run(_command(spec, folder / "clean", "--workers", "2"), capture_output=True, text=True,
+    clean = subprocess.run(_command(spec, folder / "clean", "--serial"), capture_output=True, text=True,
                            env=_env(), timeout=900)
     wall = time.perf_counter() - t0
     assert clean.returncode == 0, clean.stderr
@@ -111,15 +140,15 @@ def trials(backend: str, n: int, folder: Path, seed: int) -> list[tuple[float, i
     for i in range(n):
         d = folder / f"trial-{i}"
         d.mkdir()
-        delay = rng.uniform(1.5, 0.9 * wall)
+        delay = rng.uniform(-2.0, 0.5 * wall)  # mostly while the workers run, sometimes during the start
         rc, stderr, cached = interrupt_grid(spec, d, delay)
         if rc == 130:
             assert stderr.strip().splitlines()[-1] == "interrupted", stderr
             assert "Traceback" not in stderr and "bad_function_call" not in stderr, stderr
         else:
             assert rc == 0, stderr
-        resumed = subprocess.run(_command(spec, d / "out", "--workers", "2"), capture_output=True, text=True,
-                                 env=_env(), timeout=900)
+        resumed = subprocess.run(_command(spec, d / "out", "--serial"), capture_output=True, text=True,
+                                 env=_env(), timeout=900)  # the cache, not the workers, is what resumes
         assert resumed.returncode == 0, resumed.stderr
         if rc == 130:
             assert f"{cached} from the cache" in resumed.stdout, resumed.stdout
