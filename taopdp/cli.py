@@ -14,6 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from taopdp.backends import BACKENDS
 from taopdp.cli_options import at_least, bounded, positive
 from taopdp.errors import TaopdpError
 
@@ -53,6 +54,9 @@ class CliError(TaopdpError):
     """A bad command-line value."""
 
 
+#: Help of the --backend option: the registered backends (`taopdp backends`).
+BACKEND_HELP = ", ".join([*BACKENDS, "pyomo:NAME"]) + " (`taopdp backends`)"
+
 #: Help of every instance argument: a path, or a name that :func:`taopdp.library.resolve` finds.
 INSTANCE_HELP = ("instance JSON file, a Chao TOP / Tsiligirides OP benchmark file (detected from its content), "
                  "or the name of a shipped instance (`taopdp instances`)")
@@ -68,7 +72,7 @@ def solve(
     formulation: Annotated[str | None, typer.Option(
         "--formulation", "-f", help="taop-dp, taop, otop-rv, top, top-dp (`taopdp formulations`); default "
                                     "taop-dp, or top for a TOP/OP benchmark file")] = None,
-    backend: Annotated[str, typer.Option("--backend", "-b", help="highs, cpsat, enum, greedy, pyomo:NAME")] = "enum",
+    backend: Annotated[str, typer.Option("--backend", "-b", help=BACKEND_HELP)] = "enum",
     time_limit: Annotated[float | None, typer.Option(help="seconds", callback=positive("s"))] = None,
     gap: Annotated[float | None, typer.Option(help="relative MIP gap, e.g. 0.01",
                                               callback=at_least(0, "relative MIP gap, e.g. 0.01"))] = None,
