@@ -463,6 +463,19 @@ except KeyboardInterrupt:  # Ctrl-C while the subcommands import (pandas, ...): 
     _interrupted()
 
 
+def _one_line_usage_errors() -> None:
+    """Show Click's own usage errors (unknown option, ``--threads x``, missing argument) as one line
+    ``error: ...`` with exit 2, like every other bad input, instead of a multi-line panel."""
+    from typer import rich_utils
+
+    def one_line(exc) -> None:
+        where = f" (see `{exc.ctx.command_path} --help`)" if getattr(exc, "ctx", None) is not None else ""
+        Console(stderr=True).print(f"error: {exc.format_message()}{where}", markup=False, highlight=False,
+                                   soft_wrap=True)
+
+    rich_utils.rich_format_error = one_line
+
+
 def main() -> None:
     """Console entry point: exit codes :data:`EXIT_OK` … :data:`EXIT_INTERRUPTED` (see the app's help).
 
@@ -472,6 +485,7 @@ def main() -> None:
     code is decided a late Ctrl-C (while the interpreter shuts down) is ignored: it would end the
     process by SIGINT, with a traceback, instead of the code already chosen.
     """
+    _one_line_usage_errors()
     try:
         app()
     except TaopdpError as exc:

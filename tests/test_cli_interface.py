@@ -140,3 +140,15 @@ def test_read_only_folder_is_refused(tmp_path):
     ro.chmod(0o500)
     proc = cli("solve", SIOUX, "-b", "cpsat", "-o", str(ro / "r.json"))
     assert proc.returncode == 2 and "not writable" in proc.stderr
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["solve", SIOUX, "--threads", "x"], "Invalid value for '--threads'"),
+    (["solve"], "Missing argument"),
+    (["solvee"], "No such command 'solvee'"),
+    (["solve", SIOUX, "--nope"], "No such option: --nope"),
+])
+def test_click_usage_errors_are_one_line(args, message):
+    proc = cli(*args)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("error: ") and message in proc.stderr
