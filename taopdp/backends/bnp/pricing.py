@@ -33,8 +33,10 @@ from taopdp.backends.bnp.network import PricingNetwork
 
 #: reduced profit a column must exceed to enter the master
 RC_EPS = 1e-6
-#: ng-neighbourhood size (the vertex and its nearest neighbours by flight time)
-NG_SIZE = 8
+#: initial ng-neighbourhood size (the vertex and its nearest neighbours by flight time). 1: the
+#: memory starts as the current and previous vertex only and grows by DSSR where cycles appear,
+#: which measured fastest on both road networks and Chao's complete graphs (vs 8)
+NG_SIZE = 1
 #: labels kept per vertex by the heuristic pricing
 HEURISTIC_WIDTH = 3
 #: DSSR rounds of the heuristic pricing before the exact one takes over

@@ -272,7 +272,10 @@ class BranchAndPrice:
             self.deadline = self.final_deadline
             self._incumbent_mip(max(self._left(), MIN_FINAL_MIP), math.inf)
             pending = max((n.bound for n in open_), default=-math.inf)
-            return False, max(self.best, pending, self._current)
+            rest = max(pending, self._current, self.pruned)
+            if rest <= self._threshold():                # the last plan closed the gap
+                return True, max(self.best, rest)
+            return False, max(self.best, rest)
         return True, max(self.best, self.pruned)
 
     def _left(self) -> float:
