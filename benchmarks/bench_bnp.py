@@ -7,7 +7,8 @@ Two tables, one JSON line per run (and a summary on stderr)::
 
 ``cities``: taop-dp (and taop on Sioux Falls) with the shipped 2-UAV instances: objective,
 bound, gap, root bound, columns, nodes, wall time. ``chao``: the Chao, Golden & Wasil (1996) TOP
-instances: proven optimal within the limit, equal to the best-known value, time. Every plan is
+instances: proven optimal within the limit (or proven infeasible: no route fits the budget, which
+the published tables list as 0), equal to the best-known value, time. Every plan is
 checked by the verifier.
 """
 
@@ -62,9 +63,10 @@ def chao(limit: float, only: list[str], budgets: str) -> None:
     for name in names:
         row = run(instance_from_chao(CHAO / f"{name}.txt"), "top", limit)
         best, optimal = known[name]
+        empty = row["termination"] == "infeasible" and best == 0     # no route fits: published as 0
         row.update(best_known=best, known_optimal=optimal,
-                   at_best=row["objective"] is not None and abs(row["objective"] - best) < 1e-6)
-        proven += row["termination"] == "optimal"
+                   at_best=empty or (row["objective"] is not None and abs(row["objective"] - best) < 1e-6))
+        proven += row["termination"] in ("optimal", "infeasible")
         at_best += row["at_best"]
         times.append(row["time"])
         print(json.dumps(row), flush=True)
