@@ -93,9 +93,6 @@ class PricingNetwork:
     def n_arcs(self) -> int:
         return len(self.tail)
 
-    def arc_of_edge(self) -> dict[int, int]:
-        return {k: a for a, k in enumerate(self.edge)}
-
     def route_cost(self, arcs: list[int] | tuple[int, ...]) -> tuple[float, float]:
         """Profit and flight time of a route given by its arcs, walked in order (eqs. 1, 8, 11)."""
         t, total = 0.0, 0.0
