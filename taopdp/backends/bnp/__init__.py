@@ -16,7 +16,7 @@ values), :mod:`.completion` (completion bounds), :mod:`.pricing` (labelling, ng-
 :mod:`.master` (HiGHS master LP / MIP), :mod:`.search` (branch-and-price).
 
 The result reports the best plan, the bound (valid at every moment, also on ``TIME_LIMIT``) and
-``info = {"root_bound", "root_solved", "columns", "nodes", "mip_runs"}`` (``root_bound``: the
+``info = {"root_bound", "root_solved", "columns", "nodes", "mip_runs", "labels"}`` (``root_bound``: the
 root LP bound, or its Lagrangian bound so far when the time limit came first).
 """
 
@@ -91,7 +91,7 @@ class BnpBackend(Backend):
         finished, bound = bp.run()
         info = {"root_bound": None if bp.root_bound is None else bp.root_bound + const,
                 "root_solved": bp.root_solved,
-                "columns": len(bp.pool), "nodes": bp.nodes, "mip_runs": bp.mip_runs}
+                "columns": len(bp.pool), "nodes": bp.nodes, "mip_runs": bp.mip_runs, "labels": bp.labels}
         log = (f"bnp: {len(bp.classes)} UAV class(es), {len(bp.pool)} columns, {bp.nodes} nodes, "
                f"{bp.mip_runs} restricted MIPs, {time.perf_counter() - t0:.3f} s")
         routes = bp.plan_routes()

@@ -51,13 +51,12 @@ class OutOfTime(Exception):
 class Priced:
     """Outcome of one pricing call: elementary columns (arc lists) with their reduced profits.
 
-    ``best`` bounds the reduced profit of every elementary route: the labelling's maximum when
-    ``exact``, else the completion bound of the whole route.
+    ``best`` bounds the reduced profit of every elementary route: the labelling's maximum after
+    an exact run, the completion bound of the whole route after a heuristic one.
     """
 
     columns: list[tuple[tuple[int, ...], float]]
     best: float
-    exact: bool
     labels: int
 
 
@@ -166,7 +165,7 @@ class Pricer:
             if columns or not cycles or (heuristic and rounds >= HEURISTIC_ROUNDS):
                 if heuristic:                             # the completion bound from s at time 0
                     best = bound.at(0.0) - sigma
-                return Priced(columns, best, not heuristic, labels)
+                return Priced(columns, best, labels)
 
     def _repeated(self, arcs: tuple[int, ...]) -> list[tuple[int, list[int]]] | None:
         """Repeated vertices of a path with the vertices strictly between two visits (None: elementary)."""

@@ -104,6 +104,7 @@ class BranchAndPrice:
         self.root_bound: float | None = None
         self.root_solved = False                         # column generation finished at the root
         self.mip_runs = 0
+        self.labels = 0                                  # labels created by all pricing runs
         self.pruned = -math.inf                     # largest bound of a node pruned by the gap
         routes, disjoint = self._initial_routes()
         for g, arcs in routes:
@@ -344,8 +345,10 @@ class BranchAndPrice:
                     alpha -= d * self._row_arcs(net, r)
             alpha = alpha.tolist()
             found = c.pricer.price(alpha, sigma[g], banned[g], self.deadline, heuristic=True)
+            self.labels += found.labels
             if not found.columns:
                 found = c.pricer.price(alpha, sigma[g], banned[g], self.deadline, heuristic=False)
+                self.labels += found.labels
             lagrange += self.counts[g] * max(0.0, found.best)
             for arcs, _ in found.columns:
                 col = self._add_column(g, arcs)
