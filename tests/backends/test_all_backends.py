@@ -16,6 +16,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pytest
+from brute_force import brute_force_optimum
+from tiny_instances import random_instance
 
 from taopdp.backends import BACKENDS, get_backend
 from taopdp.errors import UnsupportedError
@@ -35,8 +37,6 @@ from taopdp.instance import UAV, Instance
 from taopdp.network import Edge, Node, RoadNetwork
 from taopdp.plan import SolutionStatus, SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
-from brute_force import brute_force_optimum
-from tiny_instances import random_instance
 
 B08 = 0.5 ** 0.8
 S34 = math.sqrt(34.0)
