@@ -1,3 +1,3 @@
-from taopdp.cli import main
+from taopdp.entry import main
 
 main()
