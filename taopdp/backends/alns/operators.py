@@ -97,7 +97,9 @@ def segment_removal(search: Search, rng: random.Random) -> Touched | None:
     if not ks:
         return None
     k = rng.choice(ks)
-    p, q = _run(state, k, rng)
+    span = _run(state, k, rng)
+    assert span is not None  # ks holds routes of at least 3 vertices, i.e. 2 edges
+    p, q = span
     r = state.routes[k]
     if r[p] == r[q]:
         state.replace(k, p, q, [r[p]])
@@ -157,7 +159,9 @@ def run_relocate(search: Search, rng: random.Random) -> Touched | None:
         return None
     a = rng.choice(ks)
     b = rng.choice([j for j in range(len(state.routes)) if j != a])
-    p, q = _run(state, a, rng)
+    span = _run(state, a, rng)
+    assert span is not None  # ks holds routes of at least 3 vertices, i.e. 2 edges
+    p, q = span
     ra, rb = state.routes[a], state.routes[b]
     run = ra[p:q + 1]
     if ra[p] == ra[q]:
@@ -194,7 +198,7 @@ def run_relocate(search: Search, rng: random.Random) -> Touched | None:
     if head is not None:
         hp = {pb.arc[u][v][1] for u, v in pairwise(head)}
         tail = pb.shortest(cand[-1], y, pairs | run_pairs | hp, verts | set(head) | set(cand[:-1]) - {y})
-    if tail is None:
+    if head is None or tail is None:  # tail is None whenever head is
         state.set_routes(saved)
         return None
     seg = head + cand[1:] + tail[1:]
@@ -395,5 +399,6 @@ def _descend(search: Search, regions: dict[int, set[int] | None], ratio: bool, d
         if best is None:
             return True
         best.apply(state)
-        if regions[best.k] is not None:
-            regions[best.k].update(best.seg)
+        region = regions[best.k]
+        if region is not None:
+            region.update(best.seg)
