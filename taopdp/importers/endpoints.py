@@ -216,8 +216,8 @@ def _milp_routes(r: _Roads, s: int, e: int, n_fwd: int, n_back: int, flight_rang
     routes = []
     for f, (src, dst, units, _, _) in enumerate(flows):
         out: dict[int, list[tuple[int, float]]] = {}
-        for v in np.flatnonzero((flow == f) & (res.x > 0.5)):
-            out.setdefault(int(r.tail[arc[v]]), []).append((int(r.head[arc[v]]), float(r.length[arc[v]])))
+        for x in np.flatnonzero((flow == f) & (res.x > 0.5)):          # x: a variable (arc of flow f) in use
+            out.setdefault(int(r.tail[arc[x]]), []).append((int(r.head[arc[x]]), float(r.length[arc[x]])))
         for _ in range(units):
             path, v, length = [src], src, 0.0
             while v != dst:
