@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -17,6 +17,9 @@ from rich.table import Table
 from taopdp.backends import BACKENDS
 from taopdp.cli_options import at_least, bounded, positive
 from taopdp.errors import TaopdpError
+
+if TYPE_CHECKING:  # annotations only: recent typer raises from its own Click copy, older typer from click
+    from typer import _click
 
 #: Exit codes of every command (documented in the help and in docs/cli.md).
 EXIT_OK, EXIT_VIOLATION, EXIT_BAD_INPUT, EXIT_NO_PLAN, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -468,9 +471,10 @@ def _one_line_usage_errors() -> None:
     ``error: ...`` with exit 2, like every other bad input, instead of a multi-line panel."""
     from typer import rich_utils
 
-    def one_line(exc) -> None:
-        where = f" (see `{exc.ctx.command_path} --help`)" if getattr(exc, "ctx", None) is not None else ""
-        Console(stderr=True).print(f"error: {exc.format_message()}{where}", markup=False, highlight=False,
+    def one_line(self: _click.ClickException) -> None:
+        ctx = getattr(self, "ctx", None)  # a UsageError's context (None on other ClickExceptions)
+        where = f" (see `{ctx.command_path} --help`)" if ctx is not None else ""
+        Console(stderr=True).print(f"error: {self.format_message()}{where}", markup=False, highlight=False,
                                    soft_wrap=True)
 
     rich_utils.rich_format_error = one_line
