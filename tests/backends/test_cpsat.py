@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-import itertools
-import math
 import os
 import random
 import re
@@ -18,8 +16,8 @@ import threading
 import time
 from pathlib import Path
 
-import networkx as nx
 import pytest
+from brute_force import TooMany, brute_force_optimum
 from tiny_instances import kite, random_instance, square, u
 
 from taopdp.backends import cpsat
@@ -246,31 +244,6 @@ def test_no_formulation_names_in_the_backend():
 
 
 # -- random small instances against brute force --------------------------------------------------
-def brute_force(inst: Instance, form, max_combos: int = 4000) -> float | None | str:
-    """Max of ``evaluate`` over all combinations of simple routes that pass ``violations``
-    (``"skip"`` when there are more than ``max_combos`` combinations)."""
-    g = nx.DiGraph((e.tail, e.head) for e in inst.network.edges)
-    g.add_nodes_from(inst.network.node_ids)
-    per_uav = []
-    for uav in inst.uavs:
-        if uav.start == uav.end:
-            routes = [(uav.start,)] + [(uav.start, *p) for j in g.successors(uav.start)
-                                       for p in nx.all_simple_paths(g, j, uav.start)]
-        else:
-            routes = [tuple(p) for p in nx.all_simple_paths(g, uav.start, uav.end)]
-        alone = inst.with_uavs([uav])
-        per_uav.append([Route(uav.id, r) for r in routes if not form.violations(alone, Plan((Route(uav.id, r),)))])
-    if math.prod(len(r) for r in per_uav) > max_combos:
-        return "skip"
-    best = None
-    for combo in itertools.product(*per_uav):
-        plan = Plan(combo)
-        if not form.violations(inst, plan):
-            v = form.evaluate(inst, plan)
-            best = v if best is None else max(best, v)
-    return best
-
-
 def with_prizes(rng: random.Random, inst: Instance) -> Instance:
     return dataclasses.replace(inst, prizes={v: float(rng.randint(0, 9)) for v in inst.network.node_ids})
 
@@ -301,8 +274,9 @@ def test_random_against_brute_force(backend, form, node_based, prizes):
         inst = random_instance(rng, rng.randint(4, 6), rng.randint(1, 3), node_based)
         if prizes:
             inst = with_prizes(rng, inst)
-        expected = brute_force(inst, form)
-        if expected == "skip":
+        try:
+            expected = brute_force_optimum(inst, form, max_combos=4000)
+        except TooMany:
             continue
         checked += 1
         res = backend.solve(inst, form, OPTS)

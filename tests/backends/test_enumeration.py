@@ -5,13 +5,11 @@ network), unsupported term combinations, and random small instances against brut
 
 from __future__ import annotations
 
-import itertools
-import math
 import random
 from pathlib import Path
 
-import networkx as nx
 import pytest
+from brute_force import TooMany, brute_force_optimum
 from tiny_instances import kite, random_instance, square, u
 
 from taopdp.backends.enumeration import EnumBackend
@@ -21,7 +19,7 @@ from taopdp.formulations import get_formulation
 from taopdp.formulations.base import compose
 from taopdp.formulations.model import PAIR_ONCE, REPEATABLE, VERTEX_ONCE, Sharing
 from taopdp.formulations.terms import PairProfit, RepeatedPairProfit, VertexPrize
-from taopdp.instance import UAV, Instance, load_instance
+from taopdp.instance import UAV, load_instance
 from taopdp.plan import Plan, Route, SolutionStatus, SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
 
@@ -169,35 +167,6 @@ def test_gap_option_prunes_within_gap(backend):
 
 
 # -- random small instances against brute force --------------------------------------------------
-def brute_force(inst: Instance, form, max_combos: int = 3000) -> float | None | str:
-    """Max of ``evaluate`` over all combinations of simple routes that pass ``violations``
-    (``"skip"`` when there are more than ``max_combos`` combinations)."""
-    g = nx.DiGraph((e.tail, e.head) for e in inst.network.edges)
-    g.add_nodes_from(inst.network.node_ids)
-    per_uav = []
-    for uav in inst.uavs:
-        routes = []
-        if uav.start == uav.end:
-            routes.append((uav.start,))
-            for j in g.successors(uav.start):
-                routes += [(uav.start, *p) for p in nx.all_simple_paths(g, j, uav.start)]
-        else:
-            routes += [tuple(p) for p in nx.all_simple_paths(g, uav.start, uav.end)]
-        single = [r for r in routes
-                  if not form.violations(inst.with_uavs([uav]), Plan((Route(uav.id, r),)))]
-        per_uav.append([Route(uav.id, r) for r in single])
-    if math.prod(len(r) for r in per_uav) > max_combos:
-        return "skip"
-    best = None
-    for combo in itertools.product(*per_uav):
-        plan = Plan(tuple(combo))
-        if form.violations(inst, plan):
-            continue
-        v = form.evaluate(inst, plan)
-        best = v if best is None else max(best, v)
-    return best
-
-
 @pytest.mark.parametrize("formulation", ["taop-dp", "taop", "otop-rv", "top"])
 def test_random_against_brute_force(backend, formulation):
     rng = random.Random(f"enum-{formulation}")
@@ -205,8 +174,9 @@ def test_random_against_brute_force(backend, formulation):
     checked = 0
     while checked < 25:
         inst = random_instance(rng, n=rng.randint(4, 6), m=rng.randint(1, 3), node_based=formulation == "top")
-        expected = brute_force(inst, form)
-        if expected == "skip":
+        try:
+            expected = brute_force_optimum(inst, form, max_combos=3000)
+        except TooMany:
             continue
         checked += 1
         res = backend.solve(inst, form)
@@ -255,7 +225,6 @@ COMPOSED = {
 def test_composed_against_brute_force(backend, key):
     from dataclasses import replace
 
-    from brute_force import brute_force_optimum
 
     sharing, terms = COMPOSED[key]
     form = compose(key, *terms, sharing=sharing)

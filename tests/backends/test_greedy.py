@@ -17,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from brute_force import brute_force_optimum, simple_paths
 
 from taopdp.backends import get_backend
 from taopdp.backends.heuristic import GreedyBackend
@@ -87,40 +88,6 @@ def chao_instance(path: Path) -> Instance:
     prizes = {i: s for i, (_, _, s) in enumerate(pts) if s}
     uavs = tuple(UAV(f"u{k}", 0, n - 1, 1.0, tmax) for k in range(m))
     return Instance(path.stem, net, uavs, (0.0,) * len(edges), prizes=prizes)
-
-
-# -- brute force -----------------------------------------------------------------------------------
-def simple_paths(inst: Instance, u: UAV) -> list[tuple[int, ...]]:
-    """Every route of ``u`` within its budget: simple paths s->e, or tours and (s,) if s = e."""
-    net = inst.network
-    out = [(u.start,)] if u.start == u.end else []
-
-    def dfs(path: list[int], t: float) -> None:
-        for k in net.out_edges[path[-1]]:
-            y = net.edges[k].head
-            t2 = t + net.edges[k].length / u.speed
-            if t2 > u.budget:
-                continue
-            if y == u.end:
-                out.append((*path, y))
-                if u.start != u.end:
-                    continue
-            if y not in path:
-                dfs([*path, y], t2)
-
-    dfs([u.start], 0.0)
-    return out
-
-
-def brute_force(inst: Instance, form) -> float | None:
-    best = None
-    for combo in itertools.product(*(simple_paths(inst, u) for u in inst.uavs)):
-        plan = Plan(tuple(Route(u.id, r) for u, r in zip(inst.uavs, combo, strict=True)))
-        if form.violations(inst, plan):
-            continue
-        v = form.evaluate(inst, plan)
-        best = v if best is None else max(best, v)
-    return best
 
 
 def sioux_taop_dp_optimum(inst: Instance) -> float:
@@ -225,7 +192,7 @@ def test_never_above_brute_force_and_usually_optimal(name):
     hits = total = 0
     for trial in range(12):
         inst = random_instance(rng, 6, 1 + trial % 2, closed=trial % 4 == 3)
-        opt = brute_force(inst, form)
+        opt = brute_force_optimum(inst, form)
         res = solve(inst, name, seed=trial)
         if opt is None:
             assert res.plan is None

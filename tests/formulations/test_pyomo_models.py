@@ -24,17 +24,17 @@ Closed tours 0 -> 0: 0-1-3-0 (40): 0.9 + 0.35 + 3(1 - 0.4) = 3.05; 0-3-1-0 (40):
 from __future__ import annotations
 
 import importlib
-import itertools
 import math
 
 import pyomo.environ as pyo
 import pytest
+from brute_force import brute_force_optimum
 
 from taopdp.backends.pyomo_milp import HighsBackend, build_model
 from taopdp.formulations import get_formulation
 from taopdp.instance import UAV, Instance
 from taopdp.network import Edge, Node, RoadNetwork
-from taopdp.plan import Plan, Route, SolutionStatus, SolveOptions, TerminationCondition
+from taopdp.plan import SolutionStatus, SolveOptions, TerminationCondition
 from taopdp.verify import verify_plan
 
 B08 = 0.5 ** 0.8
@@ -67,32 +67,6 @@ def solve(inst, name, variant="as-written", **params):
         assert verdict.ok, verdict.violations
         assert res.solver_objective == pytest.approx(res.objective, abs=1e-6)
     return res
-
-
-def brute_force(inst, form) -> float | None:
-    """Best objective over all combinations of simple paths (tiny instances only)."""
-    net = inst.network
-
-    def paths(u):
-        out = [(u.start,)] if u.start == u.end else []
-        stack = [(u.start,)]
-        while stack:
-            p = stack.pop()
-            for k in net.out_edges[p[-1]]:
-                j = net.edges[k].head
-                if j == u.end and (len(p) > 1 or u.start != u.end):
-                    out.append(p + (j,))
-                if j not in p and j != u.end:
-                    stack.append(p + (j,))
-        return out
-
-    best = None
-    for combo in itertools.product(*(paths(u) for u in inst.uavs)):
-        plan = Plan(tuple(Route(u.id, p) for u, p in zip(inst.uavs, combo, strict=True)))
-        if not form.violations(inst, plan):
-            v = form.evaluate(inst, plan)
-            best = v if best is None or v > best else best
-    return best
 
 
 # -- model structure ---------------------------------------------------------------------------
@@ -277,7 +251,7 @@ def test_matches_brute_force(variant, name):
     uavs = [UAV("a", 0, 2, 1.0, 70.0), UAV("b", 3, 3, 2.0, 90.0)]
     inst = square(uavs, decay=60.0, prizes={1: 2.0, 2: 1.0, 0: 3.0})
     form = get_formulation(name)
-    best = brute_force(inst, form)
+    best = brute_force_optimum(inst, form)
     res = solve(inst, name, variant)
     assert best is not None and math.isclose(res.objective, best, abs_tol=1e-6), (res.plan, best)
 
