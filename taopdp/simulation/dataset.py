@@ -227,7 +227,7 @@ def save_ground_truth(gt: GroundTruth, path: str | os.PathLike) -> None:
     for k, v in gt.extra.items():
         arrays[f"extra_{k}"] = np.asarray(v, dtype=np.float64)
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, allow_pickle=True, **arrays)  # the default, named: **arrays fills array names only
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:

@@ -32,6 +32,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
@@ -124,7 +125,7 @@ class LiveSession:
         self.meetings: dict[str, list[list[float]]] = {}  # uav -> [[route_index, until]] of inserted stops
         self._track: dict[str, tuple[int, bool]] = {}
         self._held: set[str] = set()
-        self._ls = None
+        self._ls: ModuleType | None = None  # libsumo while a segment is open
         self._end = 0.0
         self._prev: list[set[str]] = []
         self._counting = False
@@ -151,6 +152,13 @@ class LiveSession:
     @property
     def running(self) -> bool:
         return self._ls is not None
+
+    @property
+    def _sumo(self) -> ModuleType:
+        """libsumo of the open segment (:class:`SimulationError` if none is open)."""
+        if self._ls is None:
+            raise SimulationError("live session: no segment is open")
+        return self._ls
 
     def open(self, begin: float, end: float, state: Path | None) -> None:
         """Start SUMO for ``[begin, end)`` (from ``state`` if given) and insert its trips and buses."""
@@ -190,7 +198,7 @@ class LiveSession:
                 self._hold(d.uav, True)
 
     def _add_bus(self, line: BusLine) -> None:
-        ls = self._ls
+        ls = self._sumo
         rid = f"route.{line.vehicle}"
         if rid not in set(ls.route.getIDList()):
             ls.route.add(rid, list(line.edges))
@@ -208,7 +216,7 @@ class LiveSession:
         after = self._add_after[uav]
         while k < len(line.stops) and after[k] < idx:
             s = line.stops[k]
-            self._ls.vehicle.setBusStop(line.vehicle, s.stop_id, duration=line.dwell, until=s.until)
+            self._sumo.vehicle.setBusStop(line.vehicle, s.stop_id, duration=line.dwell, until=s.until)
             k += 1
         self._added[uav] = k
 
@@ -270,7 +278,7 @@ class LiveSession:
     # -- buses -----------------------------------------------------------------------------------
 
     def _sample_speeds(self) -> None:
-        ls = self._ls
+        ls = self._sumo
         for i, e in enumerate(self.edges):
             self._speeds[i].append(ls.edge.getLastStepMeanSpeed(e))
             if len(self._speeds[i]) > SPEED_WINDOW // SPEED_SAMPLE:
@@ -284,19 +292,19 @@ class LiveSession:
         length = self._length[i]
         v = self._speeds[i]
         if not v:
-            return float(self._ls.edge.getTraveltime(edge))
+            return float(self._sumo.edge.getTraveltime(edge))
         return length / max(sum(v) / len(v), MIN_SPEED)
 
     def _hold(self, uav: str, on: bool) -> None:
-        ls, veh = self._ls, self._line[uav].vehicle
+        ls, veh = self._sumo, self._line[uav].vehicle
         if veh in known_vehicles(ls):
             ls.vehicle.setSpeed(veh, 0.0 if on else -1.0)
         (self._held.add if on else self._held.discard)(uav)
 
     def _track_buses(self, now: float) -> None:
-        ls = self._ls
+        ls = self._sumo
         running = set(ls.vehicle.getIDList())
-        for line in self.lines:
+        for line in self.lines or ():
             if line.vehicle not in running:
                 prev = self._track.get(line.uav)
                 if prev is not None and prev[0] < len(line.edges):  # arrived at the route end
@@ -325,7 +333,7 @@ class LiveSession:
 
     def snapshot(self, uav: str, upto: int) -> BusSnapshot:
         """Where the bus of ``uav`` is, and the current travel times of its route edges up to ``upto``."""
-        ls, line = self._ls, self._line[uav]
+        ls, line = self._sumo, self._line[uav]
         now = ls.simulation.getTime()
         tr = self._track.get(uav)
         n = len(line.edges)
@@ -352,7 +360,7 @@ class LiveSession:
         end of the flight whose rendezvous moved off the timetable). An inserted meeting stop of the
         same flight (same ``until``) is removed first; a target that is a scheduled stop needs no
         inserted stop. Meetings of earlier flights the bus has not reached yet stay."""
-        ls, line = self._ls, self._line[uav]
+        ls, line = self._sumo, self._line[uav]
         veh = line.vehicle
         scheduled = {s.route_index for s in line.stops}
         mine = self.meetings.setdefault(uav, [])
