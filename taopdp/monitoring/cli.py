@@ -9,13 +9,17 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from taopdp.cli_options import at_least, percentages, positive
 from taopdp.errors import TaopdpError
 from taopdp.monitoring.estimation import dataset_from_spec
+
+if TYPE_CHECKING:  # annotations only: the commands import lazily
+    from taopdp.monitoring.rerouting import RendezvousChange
+    from taopdp.monitoring.scenario import ExternalObservation
 
 
 class MonitoringCliError(TaopdpError):
@@ -207,7 +211,9 @@ def run_cmd(
     paths = output_paths(output)
     check_output_paths(output, plots=plots)  # before any work: a wrong path fails in one line
     parse_flight_selection(plot_flights, None)  # syntax checked now, the range once flights is known
-    events, observations, fixed = (), (), [s for s in fixed_sensors.split(",") if s.strip()]
+    events: tuple[RendezvousChange, ...] = ()
+    observations: tuple[ExternalObservation, ...] = ()
+    fixed = [s for s in fixed_sensors.split(",") if s.strip()]
     source = resolve(instance)
     if is_scenario_file(source):
         sc = load_scenario(source)

@@ -148,6 +148,7 @@ def run_policy(
             inst_h = flight_instance(setup, tasks, weights, idx)
             # Step 1: solve TAOP-DP (eqs. 1-12) or OTOP-RV (eqs. 16-24), or replay the recorded plan
             if idx < len(replay):
+                assert log_file is not None  # replay is empty without a checkpoint
                 plan, stats, objective = _replayed_plan(replay[idx], tasks, weights, log_file.path, idx)
             else:
                 plan, stats, objective = _solve(setup, inst_h, idx, h, segment)

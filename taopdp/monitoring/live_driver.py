@@ -280,6 +280,7 @@ def run_live(
                     arrivals[x.id] = x.depart + wk.arrival[-1]
                 positions = {x.id: x.end for x in tasks}
                 break
+            assert event is not None  # set above whenever change is not None
             # rerouting (paper: the flown part is a flight; every UAV re-plans with the remaining budget)
             new_tasks = list(tasks_after_change(setup, tasks, flown.restarts, change, h))
             for k, x in enumerate(new_tasks):
@@ -320,7 +321,7 @@ def run_live(
                 "positions": positions})
     truth[:, :] = session.counts[:, : truth.shape[1]]
     res = _driver._result(setup, state, records, solver_time, 0, t_wall)
-    live = {"predictor": {"name": pred.name, **_params(pred)}, "simulation": sim, "t0": t0,
+    live: dict[str, Any] = {"predictor": {"name": pred.name, **_params(pred)}, "simulation": sim, "t0": t0,
             "buses": [ln.to_dict() for ln in line_of.values()], "changes": log["changes"],
             "meetings": _meetings(log["legs"], line_of, session, t0, reserve, buses, period)}
     live["missed"] = [m for m in live["meetings"] if m["missed"] is True]

@@ -65,7 +65,7 @@ class RunResult:
         return max(0.0, self.wall_time - self.solver_time)
 
     @property
-    def mae_flight(self) -> list[float]:
+    def mae_flight(self) -> list[float | None]:
         return [f.mae for f in self.flights]
 
     def summary_line(self) -> str:

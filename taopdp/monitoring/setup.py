@@ -285,6 +285,7 @@ class RunSetup:
     def config(self) -> dict[str, Any]:
         """Every input of the run (recorded in the run JSON)."""
         inst, net = self.instance, self.instance.network
+        assert self.options is not None  # set by __post_init__
         return {
             "instance": inst.name,
             "instance_hash": _hash_json(instance_to_dict(inst)),
