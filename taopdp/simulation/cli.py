@@ -8,7 +8,6 @@ from pathlib import Path
 import typer
 
 from taopdp.cli_options import at_least, positive
-from taopdp.errors import TaopdpError
 
 #: Help of the instance arguments (a path, or a name that :func:`taopdp.library.resolve` finds).
 INSTANCE_HELP = "Instance JSON file, or the name of a shipped instance (`taopdp instances`)."
@@ -142,21 +141,12 @@ def provenance_cmd(datasets: list[Path] = typer.Argument(..., help="Datasets (.n
 
 
 def main() -> None:
-    """Entry point for ``python -m taopdp.simulation.cli``: TaopdpError → one line, exit 2."""
-    try:
-        app(standalone_mode=False)
-    except TaopdpError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(2)
-    except Exception as exc:  # click usage errors in non-standalone mode
-        import click
+    """Entry point for ``python -m taopdp.simulation.cli ARGS``: the same as ``taopdp simulate ARGS``
+    (one-line errors with exit 2, usage errors, exit 130 on Ctrl-C)."""
+    from taopdp.cli import main as cli_main
 
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
-        if isinstance(exc, click.exceptions.Abort):
-            sys.exit(1)
-        raise
+    sys.argv = [sys.argv[0], "simulate", *sys.argv[1:]]
+    cli_main()
 
 
 if __name__ == "__main__":
