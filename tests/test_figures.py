@@ -4,25 +4,13 @@ spread of the runs behind each mean (error bars, bands)."""
 from __future__ import annotations
 
 import struct
-import sys
 
 import numpy as np
 import pandas as pd
 import pytest
+from cli_helpers import taopdp
 
-from taopdp.cli import EXIT_BAD_INPUT, main
-
-
-def taopdp(argv, capsys):
-    old, sys.argv = sys.argv, ["taopdp", *argv]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 0
-    finally:
-        sys.argv = old
-    return (code, *capsys.readouterr())
+from taopdp.cli import EXIT_BAD_INPUT
 
 
 def test_solve_plot_draws_the_plan(tmp_path, capsys):

@@ -4,21 +4,10 @@
 from __future__ import annotations
 
 import json
-import sys
 
-from taopdp.cli import EXIT_BAD_INPUT, main
+from cli_helpers import taopdp
 
-
-def taopdp(argv, capsys):
-    old, sys.argv = sys.argv, ["taopdp", *argv]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 0
-    finally:
-        sys.argv = old
-    return (code, *capsys.readouterr())
+from taopdp.cli import EXIT_BAD_INPUT
 
 
 def test_run_takes_a_name(tmp_path, capsys):

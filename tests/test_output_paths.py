@@ -10,31 +10,16 @@ from __future__ import annotations
 
 import json
 import os
-import sys
 from pathlib import Path
 
 import pytest
+from cli_helpers import taopdp
 
-from taopdp.cli import EXIT_BAD_INPUT, main
+from taopdp.cli import EXIT_BAD_INPUT
 
 ROOT = Path(__file__).resolve().parents[1]
 STATIC = str(ROOT / "experiments" / "static.toml")
 MISSING = "/nonexistent/none.npz"
-
-
-def taopdp(argv: list[str], capsys) -> tuple[int, str, str]:
-    """Run the console entry point in-process: exit code, stdout, stderr."""
-    old = sys.argv
-    sys.argv = ["taopdp", *argv]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    finally:
-        sys.argv = old
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 # command line with {} where the output path goes, and the option named in the message

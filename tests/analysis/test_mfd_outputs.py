@@ -3,22 +3,15 @@ why; every shipped JSON result parses with a strict reader."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+from cli_helpers import strict_loads
 
 from taopdp.analysis.mfd_report import errors_csv, mfd_json
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def strict_loads(text):
-    def refuse(c):
-        raise ValueError(f"not strict JSON: {c}")
-
-    return json.loads(text, parse_constant=refuse)
 
 
 def _study():

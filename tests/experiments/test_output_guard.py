@@ -7,38 +7,18 @@ from __future__ import annotations
 
 import json
 import shutil
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
+from cli_helpers import strict_loads, taopdp
 
-from taopdp.cli import EXIT_BAD_INPUT, main
+from taopdp.cli import EXIT_BAD_INPUT
 from taopdp.experiments.outputs import settings_hash
 from taopdp.experiments.spec import load_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 SIOUX_GV = ROOT / "instances" / "sioux-gv.json"
-
-
-def taopdp(argv, capsys):
-    old, sys.argv = sys.argv, ["taopdp", *argv]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 0
-    finally:
-        sys.argv = old
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def strict_loads(text):
-    def refuse(c):
-        raise ValueError(c)
-
-    return json.loads(text, parse_constant=refuse)
 
 
 @pytest.fixture

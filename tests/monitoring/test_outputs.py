@@ -3,43 +3,20 @@ clobbered on failure; strict JSON with ``null`` and the reason; figures that sta
 
 from __future__ import annotations
 
-import json
 import math
 import struct
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import strict_loads, taopdp
 
-from taopdp.cli import EXIT_BAD_INPUT, main
+from taopdp.cli import EXIT_BAD_INPUT
 from taopdp.monitoring.outputs import NO_TRUTH, write_outputs
 from taopdp.monitoring.plots import parse_flight_selection, plot_calibration, plot_edge_mae, plot_routes
 from taopdp.monitoring.records import FlightRecord, RunResult
 
 KEEP = '{"keep": "this file"}\n'
-
-
-def taopdp(argv, capsys):
-    old, sys.argv = sys.argv, ["taopdp", *argv]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 0
-    finally:
-        sys.argv = old
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def strict_loads(text: str):
-    """``json.loads`` that refuses ``NaN``/``Infinity`` (Python's reader accepts them)."""
-
-    def refuse(const):
-        raise ValueError(f"not strict JSON: {const}")
-
-    return json.loads(text, parse_constant=refuse)
 
 
 def png_size(path: Path) -> tuple[int, int]:

@@ -1,0 +1,38 @@
+"""Helpers for tests that run the command line in-process (``from cli_helpers import ...`` works
+anywhere under ``tests/``: pytest puts ``tests/`` on ``sys.path`` when it loads ``tests/conftest.py``)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from taopdp.cli import main
+
+__all__ = ["strict_loads", "taopdp"]
+
+
+def taopdp(argv: list[str], capsys) -> tuple[int, str, str]:
+    """Run the console entry point in-process with ``argv``: exit code, stdout, stderr.
+
+    The code is the one a shell would see: ``SystemExit(None)`` is 0, an integer is itself,
+    a message is 1.
+    """
+    old, sys.argv = sys.argv, ["taopdp", *argv]
+    try:
+        main()
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        sys.argv = old
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def strict_loads(text: str):
+    """``json.loads`` that refuses ``NaN``/``Infinity`` (Python's reader accepts them)."""
+
+    def refuse(const):
+        raise ValueError(f"not strict JSON: {const}")
+
+    return json.loads(text, parse_constant=refuse)
