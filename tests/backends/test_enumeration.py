@@ -225,7 +225,6 @@ COMPOSED = {
 def test_composed_against_brute_force(backend, key):
     from dataclasses import replace
 
-
     sharing, terms = COMPOSED[key]
     form = compose(key, *terms, sharing=sharing)
     rng = random.Random(f"enum-composed-{key}")
