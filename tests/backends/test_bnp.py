@@ -102,10 +102,7 @@ def test_agrees_with_brute_force_on_square(formulation, m, budget):
     assert res.objective == pytest.approx(best, abs=1e-9)
 
 
-@pytest.mark.parametrize(("formulation", "optimum"), [
-    ("taop-dp", 19.822474),
-    pytest.param("taop", 56.0, marks=pytest.mark.slow),      # ~150 nodes, about a minute
-])
+@pytest.mark.parametrize(("formulation", "optimum"), [("taop-dp", 19.822474), ("taop", 56.0)])
 def test_sioux_optimum(formulation, optimum):
     inst, form = load_instance(SIOUX), get_formulation(formulation)
     res = _solve(inst, form, time_limit=300)
