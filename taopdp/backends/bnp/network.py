@@ -14,8 +14,9 @@ Term types are dispatched through :data:`COMPILERS`; the formulation's name is n
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from taopdp.formulations.terms import PairProfit, VertexPrize
 
@@ -36,7 +37,8 @@ def _vertex_prize(term: VertexPrize, data: ProblemData, edge: int, head: int) ->
 
 
 #: term type -> (term, data, edge, head) -> (value, slope) of one traversal finishing at z
-COMPILERS = {PairProfit: _pair_profit, VertexPrize: _vertex_prize}
+COMPILERS: dict[type, Callable[[Any, ProblemData, int, int], tuple[float, float]]] = {
+    PairProfit: _pair_profit, VertexPrize: _vertex_prize}
 
 
 def plan_constant(data: ProblemData) -> float:
@@ -70,7 +72,13 @@ class PricingNetwork:
     def build(cls, data: ProblemData, bounds: UavBounds) -> PricingNetwork:
         net, uav = data.instance.network, bounds.uav
         terms: tuple[Term, ...] = data.declaration.objective
-        tail, head, edge, pair, dt, value, slope = [], [], [], [], [], [], []
+        tail: list[int] = []
+        head: list[int] = []
+        edge: list[int] = []
+        pair: list[int] = []
+        dt: list[float] = []
+        value: list[float] = []
+        slope: list[float] = []
         out: dict[int, list[int]] = {v: [] for v in bounds.live}
         for k in bounds.usable:
             ed = net.edges[k]

@@ -99,7 +99,8 @@ class Pricer:
         net, bit = self.net, self.bit
         ng = {}
         for v in net.out:
-            seen, heap, mask = set(), [(0.0, v)], 0
+            seen: set[int] = set()
+            heap, mask = [(0.0, v)], 0
             while heap and len(seen) < NG_SIZE:
                 d, u = heapq.heappop(heap)
                 if u in seen:
@@ -149,7 +150,8 @@ class Pricer:
             labels += n
             ends.sort(key=lambda x: -x[1])
             best = ends[0][1] if ends else -math.inf
-            columns, cycles = [], []
+            columns: list[tuple[tuple[int, ...], float]] = []
+            cycles: list[list[tuple[int, list[int]]]] = []
             for arcs, rc in ends:
                 rep = self._repeated(arcs)
                 if rep is None:

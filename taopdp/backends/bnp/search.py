@@ -157,7 +157,9 @@ class BranchAndPrice:
         for _ in range(START_ORDERS - 2):
             orders.append(rng.sample(range(len(slots)), len(slots)))
         for order in orders[:START_ORDERS]:
-            routes, pairs, vertices = {}, set(), set()
+            routes: dict[int, tuple[int, ...]] = {}
+            pairs: set[int] = set()
+            vertices: set[int] = set()
             for k in order:
                 net = self.classes[slots[k]].net
                 arcs = () if net.start == net.end else self._quickest(net, pairs, vertices)
