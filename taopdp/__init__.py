@@ -25,7 +25,7 @@ _API = {
     **dict.fromkeys(("UAV", "Instance", "load_instance", "save_instance"), "taopdp.instance"),
     **dict.fromkeys(("Plan", "Result", "Route", "SolutionStatus", "SolveOptions", "TerminationCondition"),
                     "taopdp.plan"),
-    "solve": "taopdp.solve",
+    "solve": "taopdp.solving",
     **dict.fromkeys(("Verdict", "verify_plan"), "taopdp.verify"),
     "library": "taopdp.library",
 }
@@ -57,7 +57,7 @@ if TYPE_CHECKING:
     )
     from taopdp.instance import UAV, Instance, load_instance, save_instance
     from taopdp.plan import Plan, Result, Route, SolutionStatus, SolveOptions, TerminationCondition
-    from taopdp.solve import solve
+    from taopdp.solving import solve
     from taopdp.verify import Verdict, verify_plan
 
 

@@ -98,7 +98,7 @@ def solve(
     """Solve one flight of INSTANCE and print the plan (objective re-evaluated, plan verified)."""
     from taopdp.library import resolve
     from taopdp.output_paths import STDOUT, check_file, write_text
-    from taopdp.solve import solve_instance
+    from taopdp.solving import solve_instance
 
     if export_model is not None and export_model.suffix not in (".lp", ".mps"):
         raise CliError(f"--export-model: file must end in .lp or .mps, got {str(export_model)!r}")
@@ -212,7 +212,7 @@ def compare(
     from taopdp.output_paths import STDOUT, check_file, write_text
     from taopdp.plan import SolveOptions
     from taopdp.reading import read_instance
-    from taopdp.solve import _formulation, default_formulation
+    from taopdp.solving import _formulation, default_formulation
 
     check_file(output, "--output", stdout=True)
     if output is not None and str(output) != STDOUT and output.suffix not in (".csv", ".json"):
@@ -288,7 +288,7 @@ def verify(
 ) -> None:
     """Check a plan independently of any backend; exit 1 and list every violation if infeasible."""
     from taopdp.library import resolve
-    from taopdp.solve import verify_result_file
+    from taopdp.solving import verify_result_file
 
     verdict, name = verify_result_file(resolve(instance), result, formulation=formulation, beta=beta)
     for note in verdict.notes:
@@ -414,10 +414,15 @@ def _register_subcommands() -> None:
             mod.register(app)
 
 
+#: Set by :func:`taopdp.entry.main` (the console script and ``python -m taopdp``): this process is
+#: the ``taopdp`` program, not a test or notebook calling :func:`main`, whose SIGINT handling and
+#: exit handlers must stay untouched.
+AS_PROGRAM = False
+
+
 def _is_program() -> bool:
-    """Whether this process is the ``taopdp`` program (not a test or notebook calling :func:`main`)."""
-    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
-    return (spec is not None and spec.name == "taopdp.__main__") or Path(sys.argv[0]).name == "taopdp"
+    """Whether this process is the ``taopdp`` program (see :data:`AS_PROGRAM`)."""
+    return AS_PROGRAM
 
 
 def _decided() -> bool:

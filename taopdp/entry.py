@@ -13,8 +13,9 @@ import sys
 def main() -> None:
     """Load the CLI and run it; Ctrl-C while loading: one line ``interrupted``, exit 130."""
     try:
-        from taopdp.cli import main as cli_main
+        from taopdp import cli
     except KeyboardInterrupt:
         sys.stderr.write("interrupted\n")
         sys.exit(130)
-    cli_main()
+    cli.AS_PROGRAM = True
+    cli.main()

@@ -243,7 +243,7 @@ def test_cli_solve_bad_file_exits_2_with_one_line(tmp_path, sioux_doc, case):
 
 def test_library_entry_point_raises_taopdp_error(tmp_path):
     """What the CLI catches: the solve entry point raises a TaopdpError for a bad file."""
-    from taopdp.solve import solve_instance
+    from taopdp.solving import solve_instance
 
     p = tmp_path / "x.json"
     p.write_text("{")

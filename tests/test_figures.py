@@ -27,7 +27,7 @@ def test_plot_plan_draws_one_arrow_per_move(tmp_path, monkeypatch):
     from taopdp.library import load
     from taopdp.library import path as lib_path
     from taopdp.monitoring import plots
-    from taopdp.solve import solve_instance
+    from taopdp.solving import solve_instance
 
     result, _ = solve_instance(lib_path("sioux"))
     seen = {}

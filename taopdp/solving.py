@@ -1,5 +1,5 @@
-"""Library entry points: :func:`solve` for Python users, and what ``taopdp solve`` / ``taopdp verify``
-call."""
+"""Library entry points: :func:`solve` for Python users (``taopdp.solve``), and what
+``taopdp solve`` / ``taopdp verify`` call."""
 
 from __future__ import annotations
 
