@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import signal
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
@@ -12,6 +13,13 @@ import pytest
 
 from taopdp.instance import UAV, Instance, load_instance
 from taopdp.network import Edge, Node, RoadNetwork
+
+# The interrupt tests send SIGINT to this process and to `taopdp` child processes. A process
+# started as a background job (`cmd &` in a script, as some CI runners do) inherits SIGINT as
+# *ignored*, and so do its children across exec: every Ctrl-C test would then pass or fail for the
+# wrong reason. Python's own handler (not SIG_IGN) here makes the run independent of how it was
+# started: a handler is reset to the default on exec, so the children get Python's usual handler.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 ROOT = Path(__file__).resolve().parent.parent
 INSTANCES = ROOT / "instances"
