@@ -494,8 +494,8 @@ def main() -> None:
     code is decided a late Ctrl-C (while the interpreter shuts down) is ignored: it would end the
     process by SIGINT, with a traceback, instead of the code already chosen.
     """
-    _one_line_usage_errors()
     try:
+        _one_line_usage_errors()
         app()
     except TaopdpError as exc:
         _decided()

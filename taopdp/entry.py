@@ -14,8 +14,9 @@ def main() -> None:
     """Load the CLI and run it; Ctrl-C while loading: one line ``interrupted``, exit 130."""
     try:
         from taopdp import cli
+
+        cli.AS_PROGRAM = True
+        cli.main()                 # handles Ctrl-C itself once it runs; this catches what comes before
     except KeyboardInterrupt:
         sys.stderr.write("interrupted\n")
         sys.exit(130)
-    cli.AS_PROGRAM = True
-    cli.main()
