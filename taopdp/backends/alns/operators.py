@@ -227,22 +227,14 @@ def route_exchange(search: Search, rng: random.Random) -> Touched | None:
 def route_reset(search: Search, rng: random.Random) -> Touched | None:
     """Reset one route (or two) to the shortest start–end path that respects the others (the stay
     route for a closed tour)."""
-    state, pb = search.state, search.problem
+    state = search.state
     m = len(state.routes)
     ks = rng.sample(range(m), 2 if m > 1 and rng.random() < 0.5 else 1)
     saved = state.copy_routes()
     for k in ks:
-        u = pb.uavs[k]
-        if u.start == u.end:
-            state.set_route(k, [u.start])
-            continue
-        state.index_route(k, -1)
-        path = pb.shortest(u.start, u.end, *state.taken())
-        state.index_route(k, +1)
-        if path is None or pb.length(path) > u.length_budget:
+        if not state.reset_to_shortest(k):
             state.set_routes(saved)
             return None
-        state.set_route(k, path)
     return dict.fromkeys(ks)
 
 

@@ -58,18 +58,9 @@ class Ruin:
             saved = state.copy_routes()
             state.replace(k, p, q, seg)
             for j in range(len(state.routes)):
-                if j != k and state.conflicts(j):
-                    u = pb.uavs[j]
-                    if u.start == u.end:
-                        state.set_route(j, [u.start])
-                        continue
-                    state.index_route(j, -1)
-                    new = pb.shortest(u.start, u.end, *state.taken())
-                    state.index_route(j, +1)
-                    if new is None or pb.length(new) > u.length_budget:
-                        state.set_routes(saved)
-                        break
-                    state.set_route(j, new)
+                if j != k and state.conflicts(j) and not state.reset_to_shortest(j):
+                    state.set_routes(saved)
+                    break
 
     @staticmethod
     def shake(search: Search, rng: random.Random) -> None:

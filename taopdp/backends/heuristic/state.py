@@ -203,6 +203,22 @@ class RouteState:
                  else set())
         return pairs, verts
 
+    def reset_to_shortest(self, k: int) -> bool:
+        """Set route ``k`` to the shortest start–end path that respects the other routes (the stay
+        route of a closed tour); ``False``, with route ``k`` unchanged, when none fits the budget."""
+        pb = self.problem
+        u = pb.uavs[k]
+        if u.start == u.end:
+            self.set_route(k, [u.start])
+            return True
+        self.index_route(k, -1)
+        path = pb.shortest(u.start, u.end, *self.taken())
+        self.index_route(k, +1)
+        if path is None or pb.length(path) > u.length_budget:
+            return False
+        self.set_route(k, path)
+        return True
+
     def conflicts(self, j: int) -> bool:
         """Whether route ``j`` shares a pair or vertex with another route against the rules."""
         pb = self.problem
