@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from pathlib import Path
 from typing import Any
 
 
@@ -30,3 +32,15 @@ def strict(obj: Any) -> Any:
 def dumps(obj: Any, **kwargs: Any) -> str:
     """:func:`json.dumps` of :func:`strict` ``(obj)``; refuses anything still not strict JSON."""
     return json.dumps(strict(obj), allow_nan=False, **kwargs)
+
+
+def read_json(path: str | os.PathLike[str], what: str, error: type[Exception]) -> Any:
+    """The JSON document in ``path``; a missing or unreadable file raises ``error`` with one line
+    naming the file and ``what`` it should have been (e.g. ``"curve file"``)."""
+    src = str(path)
+    try:
+        return json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise error(f"{src}: file not found") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise error(f"{src}: cannot read {what} ({exc})") from None

@@ -25,7 +25,6 @@ Every curve is a small frozen object with ``__call__`` (vectorised over numpy ar
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +33,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from taopdp.monitoring.errors import CurveError
+from taopdp.strict_json import read_json
 
 CURVE_FORMAT = "taopdp-curve"
 CURVE_VERSION = 1
@@ -299,12 +299,7 @@ def load_curve(path: str | Path, fit: str | None = None) -> Curve:
     ``fit`` picks ``"log"`` or ``"exp"`` from a calibration file (default: the file's ``use``).
     """
     src = str(path)
-    try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise CurveError(f"{src}: file not found") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CurveError(f"{src}: cannot read curve file ({exc})") from None
+    data = read_json(path, "curve file", CurveError)
     if isinstance(data, dict) and data.get("format") == CURVE_FORMAT:
         fits = data.get("fits", {})
         choice = fit or data.get("use", "log")

@@ -25,6 +25,7 @@ from typing import Any
 from taopdp.instance import Instance, load_instance
 from taopdp.monitoring.errors import ScenarioError
 from taopdp.monitoring.rerouting import RendezvousChange
+from taopdp.strict_json import read_json
 
 SCENARIO_FORMAT = "taopdp-scenario"
 SCENARIO_VERSION = 1
@@ -109,12 +110,7 @@ def parse_observations(items: Any, src: str = "<observations>") -> tuple[Externa
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario file and the instance it names; raise :class:`ScenarioError` on problems."""
     src = str(path)
-    try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise ScenarioError(f"{src}: file not found") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ScenarioError(f"{src}: cannot read scenario ({exc})") from None
+    data = read_json(path, "scenario", ScenarioError)
     if not isinstance(data, dict) or data.get("format") != SCENARIO_FORMAT:
         raise ScenarioError(f"{src}: format: expected {SCENARIO_FORMAT!r}")
     if data.get("version") != SCENARIO_VERSION:

@@ -40,6 +40,7 @@ import numpy as np
 from taopdp.monitoring.errors import CurveError
 from taopdp.monitoring.estimation import LEVELS, demand_levels
 from taopdp.monitoring.policies.base import Policy, WeightInputs
+from taopdp.strict_json import read_json
 
 MODEL_FORMAT = "taopdp-error-model"
 
@@ -169,14 +170,7 @@ def calibrate_error_model(values: Any, interval: float, max_lag: int = 60) -> Er
 
 def load_error_model(path: str | Path) -> ErrorModel:
     """Read an error model written by :func:`calibrate_error_model` (``to_dict`` as JSON)."""
-    src = str(path)
-    try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise CurveError(f"{src}: file not found") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CurveError(f"{src}: cannot read error model ({exc})") from None
-    return ErrorModel.from_dict(data, src)
+    return ErrorModel.from_dict(read_json(path, "error model", CurveError), str(path))
 
 
 def expected_error_weights(model: ErrorModel, inputs: WeightInputs, horizon: str | float = "staleness"
