@@ -195,6 +195,8 @@ def run_cmd(
         str, typer.Option(help="--live: simulation, e.g. 'scale=0.02,seed=1,warmup-hours=0.5,dua-iterations=0,ghost'")
     ] = "",
     bus_delay: Annotated[str, typer.Option(help="--live: forced bus delays UAV:START_S:DURATION_S,...")] = "",
+    history: Annotated[str | None, typer.Option(
+        help="--live: recorded dataset (.npz) whose mean flows are the historical averages (--coverage > 0)")] = None,
 ) -> None:
     """Algorithm 2: fly FLIGHTS flights with POLICY against DATASET; resumable (OUTPUT.checkpoint.jsonl)."""
     from rich.console import Console
@@ -233,20 +235,31 @@ def run_cmd(
     if live:
         from taopdp.monitoring.live_driver import live_command
 
-        if dataset is not None or events or observations or fixed or decay is not None:
-            raise MonitoringCliError("--live reads the traffic from SUMO: no --dataset, scenario events, "
-                                     "observations, fixed sensors or --decay")
+        if dataset is not None:
+            raise MonitoringCliError("--live reads the traffic from SUMO: no --dataset (the historical averages "
+                                     "for --coverage come from --history FILE.npz)")
+        if events:
+            raise MonitoringCliError(
+                f"{source}: scenario events script the rendezvous of a timetable GV; in a live run the "
+                "rendezvous follows the bus in SUMO: use --predictor live, with --bus-delay for a late bus")
+        if observations or fixed or decay is not None:
+            raise MonitoringCliError("--live: scenario observations, fixed sensors and --decay are not "
+                                     "supported yet (run them against a recorded --dataset)")
         if fresh:
             paths["checkpoint"].unlink(missing_ok=True)
         live_command(instance, paths["json"], policy=policy, flights=flights, start=start,
                      coverage=_parse_coverage(coverage), seed=seed, backend=backend,
                      policy_params={"curve": curve} if policy == "ours" else {},
                      options=SolveOptions(seed=seed, threads=threads, time_limit=time_limit),
-                     predictor=predictor, sim=sim, bus_delay=bus_delay, checkpoint=paths["checkpoint"],
+                     predictor=predictor, sim=sim, bus_delay=bus_delay, history=history,
+                     checkpoint=paths["checkpoint"],
                      plots=plots, echo=typer.echo)
         return
     if dataset is None:
         raise MonitoringCliError("--dataset is required (a ground-truth .npz or synthetic), unless --live")
+    if history is not None:
+        raise MonitoringCliError("--history is for --live runs (a recorded run's historical averages are its "
+                                 "--dataset's)")
     gt = dataset_from_spec(dataset, inst)
     typer.echo(f"decay c = {inst.decay:g} s (instance {inst.name})", err=True)
     selected = parse_flight_selection(plot_flights, flights)

@@ -42,11 +42,13 @@ import numpy as np
 
 from taopdp.backends import get_backend
 from taopdp.checkpoint import Checkpoint
+from taopdp.errors import TaopdpError
 from taopdp.formulations.base import walk
 from taopdp.graph import shortest_lengths
 from taopdp.instance import Instance, load_instance
 from taopdp.monitoring import driver as _driver
 from taopdp.monitoring.errors import RunError
+from taopdp.monitoring.estimation import fingerprint, instance_flow, load_dataset
 from taopdp.monitoring.flight import fly
 from taopdp.monitoring.policies import get_policy
 from taopdp.monitoring.records import FlightRecord, RunResult
@@ -75,8 +77,6 @@ class LiveSetup(RunSetup):
     def history(self) -> np.ndarray:
         if self.history_source is None:
             return np.zeros(self.instance.network.n_edges)
-        from taopdp.monitoring.estimation import instance_flow
-
         return instance_flow(self.history_source, self.instance).mean(axis=1)
 
 
@@ -163,7 +163,8 @@ def run_live(
     if pred.needs_bus and not buses:
         raise PredictorError(f"predictor {pred.name!r} needs buses in the simulation; drop ghost buses")
     if coverage > 0 and history is None:
-        raise RunError("a live run with coverage > 0 needs a recorded dataset for the historical averages (history=)")
+        raise RunError("a live run with coverage > 0 needs a recorded dataset for the historical averages "
+                       "(history=; CLI --history FILE.npz, e.g. instances/groundtruth/sioux-daily-24h.npz)")
     if not (check_period > 0 and math.isfinite(check_period)):
         raise RunError(f"check period must be > 0 s, got {check_period!r}")
     if not (reserve >= 0):
@@ -181,7 +182,9 @@ def run_live(
     sim = {"sim_seed": sim_seed, "scale": scale, "demand": demand, "warmup_hours": warmup_hours,
            "dua_iterations": dua_iterations, "dua_window_hours": dua_window_hours, "buses": bool(buses),
            "dwell": dwell, "check_period": check_period, "reserve": reserve,
-           "delays": [d.to_dict() for d in delays]}
+           "delays": [d.to_dict() for d in delays],
+           "history": None if history is None else {"hash": fingerprint(history), "start": float(history.start),
+                                                    "intervals": int(history.flow.shape[1])}}
     gt = GroundTruth(edge_ids, INTERVAL, t0, zeros.copy(), zeros.copy(), np.full_like(zeros, np.nan),
                      {"live": sim, "instance": inst.name})
     setup = LiveSetup(inst, gt, pol, get_backend(backend) if isinstance(backend, str) else backend, flights=flights,
@@ -476,12 +479,22 @@ def parse_delays(text: str) -> list[BusDelay]:
 
 def live_command(instance: str, output: Path, *, policy: str, flights: int, start: float, coverage: float,
                  seed: int, backend: str, policy_params: dict, options: SolveOptions, predictor: str, sim: str,
-                 bus_delay: str, checkpoint: Path, plots: bool, echo: Callable[[str], None]) -> LiveRunResult:
+                 bus_delay: str, history: str | None, checkpoint: Path, plots: bool,
+                 echo: Callable[[str], None]) -> LiveRunResult:
     """``taopdp run --live``: run :func:`run_live` and write the run outputs (the run JSON has ``live``:
-    the rendezvous changes, meetings and misses)."""
+    the rendezvous changes, meetings and misses). ``history`` is a recorded dataset whose mean flows
+    are the historical averages (needed for ``coverage`` > 0)."""
     from taopdp.monitoring.outputs import write_outputs
 
     inst = load_instance(instance)
+    if coverage > 0 and history is None:
+        raise LiveCliError("--live --coverage > 0 needs --history FILE.npz: a recorded dataset of the same network "
+                           "(e.g. instances/groundtruth/sioux-daily-24h.npz) whose mean flows are the historical "
+                           "averages")
+    try:
+        hist = load_dataset(history, inst) if history is not None else None
+    except TaopdpError as exc:
+        raise LiveCliError(f"--history: {exc}") from None
     kw = parse_sim(sim)
     delays = parse_delays(bus_delay)
     ids = {u.id for u in inst.uavs}
@@ -491,7 +504,7 @@ def live_command(instance: str, output: Path, *, policy: str, flights: int, star
     kw.setdefault("workdir", str(output.with_suffix("")) + ".live.work")
     res = run_live(instance, policy, flights=flights, start=start, coverage=coverage, seed=seed, backend=backend,
                    predictor=predictor, delays=delays, policy_params=policy_params, options=options,
-                   checkpoint=checkpoint, **kw)
+                   history=hist, checkpoint=checkpoint, **kw)
     written = write_outputs(res, output)
     if plots:
         from taopdp.monitoring.plots import plot_mae, plot_routes

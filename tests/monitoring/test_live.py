@@ -185,14 +185,25 @@ def test_forced_delay_reroutes_and_meets_and_resume_is_exact(tmp_path):
     (["--live", "--bus-delay", "uav1:10"], "--bus-delay: expected UAV:START_S:DURATION_S"),
     (["--live", "--bus-delay", "uav9:10:20"], "--bus-delay: unknown UAV 'uav9'"),
     (["--live", "--dataset", "synthetic"], "--live reads the traffic from SUMO"),
+    (["--live", "--coverage", "50"], "--coverage > 0 needs --history FILE.npz"),
+    (["--live", "--coverage", "50", "--history", "no-such.npz"], "--history: no-such.npz"),
+    (["--live", "--coverage", "50", "--history", "instances/sioux.json"], "--history: instances/sioux.json"),
+    (["--dataset", "synthetic", "--history", "x.npz"], "--history is for --live runs"),
     (["--live", "--predictor", "oracle"], "unknown rendezvous predictor 'oracle'"),
     ([], "--dataset is required"),
 ])
-def test_live_cli_bad_input(tmp_path, args, message):
-    p = subprocess.run([sys.executable, "-m", "taopdp", "run", str(SIOUX_GV), *args, "-o", str(tmp_path / "r.json"),
+def test_live_cli_bad_input(tmp_path, args, message, source=SIOUX_GV):
+    p = subprocess.run([sys.executable, "-m", "taopdp", "run", str(source), *args, "-o", str(tmp_path / "r.json"),
                         "--no-plots", "--quiet"], capture_output=True, text=True, env=sumo_environ(), timeout=300,
                        cwd=ROOT)
     assert p.returncode == 2, p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], p.stderr
     assert not (tmp_path / "r.json").exists()
+
+
+def test_live_cli_refuses_scripted_rendezvous_events(tmp_path):
+    """A scenario's events move a timetable GV; a live run's rendezvous follows the bus: refused, and
+    the message says what to use instead."""
+    test_live_cli_bad_input(tmp_path, ["--live"], "use --predictor live, with --bus-delay",
+                            source=ROOT / "instances" / "scenarios" / "paper-rerouting.json")
