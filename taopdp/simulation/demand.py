@@ -62,18 +62,30 @@ def load_daily_profile(path: str | Path | None = None) -> tuple[float, ...]:
 
 
 def load_od(path: str | Path | None, network: RoadNetwork) -> dict[tuple[int, int], float]:
-    """OD demand (TNTP ``*_trips.tntp``; default Sioux Falls) checked against the network's nodes."""
+    """OD demand per vertex pair (TNTP ``*_trips.tntp``; default Sioux Falls) checked against the
+    network's nodes.
+
+    When the OD zones are not vertices of the network (a TNTP network whose zones are pure
+    centroids, e.g. Anaheim, imported with its connectors dropped), the TNTP net file beside the
+    OD file (``X_net.tntp``) maps each zone to the vertices its connectors attach to and the demand is
+    split over them (:mod:`taopdp.simulation.zones`); the total is preserved.
+    """
     from taopdp.readers.tntp import read_od
+    from taopdp.simulation.zones import centroid_net_file, read_zone_map, split_od
 
     path = Path(path) if path is not None else SIOUX_TRIPS
     od = read_od(path)
     if not od:
         raise DemandError(f"{path}: OD matrix is empty")
     nodes = set(network.node_ids)
+    zone_file = centroid_net_file(path, od, network)
+    if zone_file is not None:
+        od = split_od(od, read_zone_map(zone_file, network), str(path))
     bad = sorted({n for pair in od for n in pair if n not in nodes})
     if bad:
         raise DemandError(f"{path}: OD zones {bad[:5]} are not vertices of the network "
-                          "(use --trips with the OD matrix of this network)")
+                          "(use --trips with the OD matrix of this network, or put its TNTP net file "
+                          "with the zone connectors beside it)")
     for o, d in od:
         if not network.out_edges[o] or not network.in_edges[d]:
             raise DemandError(f"{path}: OD pair {o}->{d} has no outgoing edge at {o} or incoming edge at {d}")
@@ -219,16 +231,19 @@ def _shortest_tree(network: RoadNetwork, cost: Sequence[float] | np.ndarray,
     return paths
 
 
-def free_flow_times(network: RoadNetwork, speed: float = DEFAULT_SPEED) -> list[float]:
-    return [max(e.length, 1.0) / speed for e in network.edges]
+def free_flow_times(network: RoadNetwork, speed: float | Sequence[float] = DEFAULT_SPEED) -> list[float]:
+    """Free-flow time (s) per edge position: length / ``speed`` (one speed, or one per edge)."""
+    speeds = [float(speed)] * network.n_edges if isinstance(speed, (int, float)) else list(speed)
+    return [max(e.length, 1.0) / v for e, v in zip(network.edges, speeds, strict=True)]
 
 
 def static_assignment(network: RoadNetwork, od: Mapping[tuple[int, int], float], *,
-                      speed: float = DEFAULT_SPEED, iterations: int = 50) -> np.ndarray:
+                      speed: float | Sequence[float] = DEFAULT_SPEED, iterations: int = 50) -> np.ndarray:
     """Link flows of a static user equilibrium (method of successive averages, BPR costs).
 
-    Free-flow time = length / ``speed``; capacity = the edge's TNTP capacity (veh/h; edges without
-    one get 1,800 veh/h per lane). Used only to split signal green time between approaches.
+    Free-flow time = length / ``speed`` (one speed, or one per edge position); capacity = the edge's
+    TNTP capacity (veh/h; edges without one get 1,800 veh/h per lane). Used only to split signal
+    green time between approaches.
     """
     t0 = np.array(free_flow_times(network, speed))
     cap = np.array([e.capacity if e.capacity else 1800.0 * e.lanes for e in network.edges], float)

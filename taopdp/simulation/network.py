@@ -8,6 +8,14 @@ shapes the drawing). Every vertex is a fixed-time signalised intersection with *
 (``--tls.layout incoming``: each approach gets its own green phase followed by a yellow), cycle 100 s,
 green time split in proportion to each approach's average demand. The approach demand is the link
 flow of a static user equilibrium of the OD matrix on this network (:func:`static_assignment`).
+
+Networks whose OD zones are centroids (Anaheim: the instance has the roads only, the TNTP net file
+beside the OD file has the connectors) are *physical*: their TNTP speeds and capacities are real.
+For them the build takes, per edge, the TNTP free-flow speed as the speed limit and
+``round(capacity / 1800)`` lanes (at least 1; 1,800 veh/h per lane), and signalises only real
+junctions: a vertex gets a signal if it has at least 3 incoming edges and no freeway-class edge
+(speed >= 60 km/h); the others (2-leg vertices, merges and diverges, freeway junctions) are
+priority junctions, freeway-class edges having priority over the rest (:func:`road_plan`).
 """
 
 from __future__ import annotations
@@ -24,11 +32,16 @@ from taopdp.instance import Instance, atomic_write_text
 from taopdp.simulation.dataset import network_hash
 from taopdp.simulation.demand import DEFAULT_SPEED, load_od, static_assignment
 from taopdp.simulation.sumo_env import SimulationError, binary, run_checked
+from taopdp.simulation.zones import RoadAttributes, centroid_net_file, road_attributes
 
 CYCLE = 100.0
 YELLOW = 3.0
 MIN_GREEN = 5.0
 BUILD_VERSION = 2
+#: Capacity per lane (veh/h) of physical (zone-centroid) networks: lanes = round(capacity / this).
+LANE_CAPACITY = 1800.0
+#: Edges at least this fast (m/s, 60 km/h) are freeway class: their vertices get no signal.
+FREEWAY_SPEED = 60 / 3.6
 
 
 @dataclass(frozen=True)
@@ -78,9 +91,57 @@ def _split_durations(demands: list[float], cycle: float, yellow: float, min_gree
     return greens
 
 
-def build_key(instance: Instance, od_file: str | None, speed: float, cycle: float) -> str:
-    payload = json.dumps({"network": network_hash(instance.network), "od": str(od_file), "speed": speed,
-                          "cycle": cycle, "version": BUILD_VERSION}, sort_keys=True)
+@dataclass(frozen=True)
+class RoadPlan:
+    """Per edge position: speed limit (m/s), lanes, priority; the signalised vertices; the rule."""
+
+    speed: tuple[float, ...]
+    lanes: tuple[int, ...]
+    priority: tuple[int, ...]
+    signalised: frozenset[int]
+    rule: str | None
+
+
+def road_plan(instance: Instance, speed: float, roads: RoadAttributes | None) -> RoadPlan:
+    """Speeds, lanes, priorities and signals of the SUMO network (module docstring).
+
+    Without ``roads`` (Sioux Falls): ``speed`` and the instance's lanes on every edge, every vertex
+    signalised. With ``roads`` (a physical network's TNTP speeds and capacities): TNTP speed,
+    ``round(capacity / LANE_CAPACITY)`` lanes, signals only at junctions with >= 3 incoming edges and
+    no freeway-class edge, priority 2 for freeway-class edges (else 1).
+    """
+    net = instance.network
+    if roads is None:
+        return RoadPlan(tuple(speed for _ in net.edges), tuple(e.lanes for e in net.edges),
+                        tuple(1 for _ in net.edges), frozenset(net.node_ids), None)
+    speeds = tuple(roads.speed[e.tail, e.head] for e in net.edges)
+    lanes = tuple(max(1, round(roads.capacity[e.tail, e.head] / LANE_CAPACITY)) for e in net.edges)
+    fast = [v >= FREEWAY_SPEED for v in speeds]
+    freeway_vertex = {v for e, f in zip(net.edges, fast, strict=True) if f for v in (e.tail, e.head)}
+    signalised = frozenset(n for n in net.node_ids if len(net.in_edges[n]) >= 3 and n not in freeway_vertex)
+    rule = (f"TNTP speeds and lanes = round(capacity / {LANE_CAPACITY:g}) from {Path(roads.source).name}; "
+            f"signals at the {len(signalised)} vertices with >= 3 incoming edges and no edge >= "
+            f"{FREEWAY_SPEED * 3.6:g} km/h, priority junctions elsewhere (freeway class first)")
+    return RoadPlan(speeds, lanes, tuple(2 if f else 1 for f in fast), signalised, rule)
+
+
+def _road_attributes(od_file: str | Path | None, instance: Instance) -> RoadAttributes | None:
+    """The TNTP road attributes when ``od_file``'s zones are centroids with a net file beside it."""
+    if od_file is None:
+        return None
+    from taopdp.readers.tntp import read_od
+
+    zone_file = centroid_net_file(od_file, read_od(od_file), instance.network)
+    return None if zone_file is None else road_attributes(zone_file, instance.network)
+
+
+def build_key(instance: Instance, od_file: str | None, speed: float, cycle: float,
+              roads: str | None = None) -> str:
+    d: dict[str, object] = {"network": network_hash(instance.network), "od": str(od_file), "speed": speed,
+                            "cycle": cycle, "version": BUILD_VERSION}
+    if roads is not None:
+        d["roads"] = roads
+    payload = json.dumps(d, sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
@@ -104,7 +165,9 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     net = instance.network
-    key = build_key(instance, None if od_file is None else str(od_file), speed, cycle)
+    roads = _road_attributes(od_file, instance)
+    layout = road_plan(instance, speed, roads)
+    key = build_key(instance, None if od_file is None else str(od_file), speed, cycle, layout.rule)
     manifest_path = directory / "network.json"
     if reuse and manifest_path.is_file():
         try:
@@ -119,15 +182,17 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
     nodes = ["<nodes>"]
     for n in net.nodes:
         x, y = xy[n.id]
-        nodes.append(f'    <node id="{n.id}" x="{x:.2f}" y="{y:.2f}" type="traffic_light"/>')
+        kind = "traffic_light" if n.id in layout.signalised else "priority"
+        nodes.append(f'    <node id="{n.id}" x="{x:.2f}" y="{y:.2f}" type="{kind}"/>')
     nodes.append("</nodes>")
     edges = ["<edges>"]
     edge_map = {}
-    for e in net.edges:
+    for k, e in enumerate(net.edges):
         sid = e.id if not e.id.startswith(":") else f"e{e.id}"
         edge_map[e.id] = sid
-        edges.append(f'    <edge id={quoteattr(sid)} from="{e.tail}" to="{e.head}" numLanes="{e.lanes}" '
-                     f'speed="{speed:.4f}" length="{max(e.length, 0.1):.2f}" priority="1"/>')
+        edges.append(f'    <edge id={quoteattr(sid)} from="{e.tail}" to="{e.head}" numLanes="{layout.lanes[k]}" '
+                     f'speed="{layout.speed[k]:.4f}" length="{max(e.length, 0.1):.2f}" '
+                     f'priority="{layout.priority[k]}"/>')
     edges.append("</edges>")
     (directory / "plain.nod.xml").write_text("\n".join(nodes) + "\n")
     (directory / "plain.edg.xml").write_text("\n".join(edges) + "\n")
@@ -140,7 +205,7 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
                 cwd=directory, what="netconvert", log=directory / "netconvert.log")
 
     # Split phasing with green proportional to the approach demand.
-    flows = static_assignment(net, od, speed=speed)
+    flows = static_assignment(net, od, speed=speed if roads is None else layout.speed)
     flow_by_sumo = {edge_map[e.id]: float(f) for e, f in zip(net.edges, flows, strict=False)}
     tree = ET.parse(raw_net)
     root = tree.getroot()
@@ -209,7 +274,8 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
                 "speed": speed, "cycle": cycle, "yellow": yellow, "min_green": min_green,
                 "od_file": str(od_file) if od_file else "SiouxFalls_trips.tntp (default)",
                 "signal_split": "green ∝ static-UE approach flow (MSA, BPR), yellow 3 s, min green 5 s, "
-                                "netconvert's all-red clearance kept; cycle exactly 100 s",
+                                "netconvert's all-red clearance kept; cycle exactly 100 s"
+                                + ("" if layout.rule is None else f"; {layout.rule}"),
                 "signals": signals}
     atomic_write_text(manifest_path, json.dumps(manifest, indent=1) + "\n")
     return _from_manifest(directory, manifest)
