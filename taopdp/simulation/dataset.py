@@ -358,6 +358,7 @@ def summary(gt: GroundTruth) -> dict:
         "python": m.get("python"),
         "numpy": m.get("numpy"),
         "route_assignment": m.get("route_assignment"),
+        "vehicle_insertion": m.get("vehicle_insertion"),
         "wall_time_s": m.get("wall_time_s"),
         "created_utc": m.get("created_utc"),
         "stats": m.get("stats"),

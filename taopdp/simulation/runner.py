@@ -1,10 +1,11 @@
 """Recording run through libsumo: warm-up, then per-edge 10-minute edgeData, in resumable segments.
 
 The run is split into segments of ``checkpoint_hours`` simulated hours. Each segment starts SUMO
-(fresh, or from the saved state of the previous segment), inserts the segment's trips through
-libsumo (routes drawn from the route mix), steps to the segment's end in 10-minute chunks (cheap:
-no per-edge getters; the measurements come from SUMO's edgeData output), saves the state, and
-closes SUMO. A resumed run therefore executes exactly the code path of an uninterrupted one. After
+(fresh, or from the saved state of the previous segment) with the segment's trips (routes drawn
+from the route mix) in a route file (``--route-files``; inserting them one by one through
+``libsumo.vehicle.add`` cost 10-30 % of the run), steps to the segment's end in 10-minute chunks
+(cheap: no per-edge getters; the measurements come from SUMO's edgeData output), saves the state,
+and closes SUMO. A resumed run therefore executes exactly the code path of an uninterrupted one. After
 every segment one line (the segment and its 10-minute records) is appended to the work directory's
 ``run.jsonl`` (a :class:`~taopdp.checkpoint.Checkpoint` keyed by :meth:`RunConfig.run_key`) and the
 dataset recorded so far is written (``metadata.complete = false`` until the end). Only one libsumo
@@ -59,6 +60,11 @@ log = logging.getLogger("taopdp.simulation")
 
 INTERVAL = 600.0
 CHECKPOINT_FORMAT = "taopdp-simulation-checkpoint"
+#: How the trips enter SUMO (recorded in the metadata). SUMO draws a vehicle's speed factor from
+#: its route-parsing random-number generator for vehicles of a route file and from its default one
+#: for ``libsumo.vehicle.add``; both start from ``--seed`` and nothing else draws from either, so the
+#: same vehicles in the same order give the same simulation as the earlier per-vehicle insertion.
+VEHICLE_INSERTION = "route file per segment (--route-files), vehicles in departure order"
 FLOW_DEFINITION = ("entered + departed (vehicles entering the edge from another edge plus vehicles "
                    "inserted on it)")
 
@@ -225,8 +231,9 @@ def write_additional(work: Path, begin: float, end: float, warmup: float,
 
 
 def write_route_file(prep: Prepared, begin: float, end: float, path: Path) -> int:
-    """All trips of ``[begin, end)`` with their routes as a SUMO route file (for the plain ``sumo``
-    binary; the recording run inserts the same vehicles through libsumo). Returns the count."""
+    """All trips of ``[begin, end)`` (in departure order) and every route of the mix as a SUMO route
+    file: the recording run's vehicles of a segment, and the plain ``sumo`` comparison's. Returns
+    the number of vehicles."""
     lines = ["<routes>"]
     for (o, d), alts in sorted(prep.mix.routes.items()):
         for k, (edges, _) in enumerate(alts):
@@ -338,7 +345,8 @@ def _saved_state(store: Checkpoint, work: Path, resume: bool, report: Callable[[
             report(f"no saved run in {work}; starting from the beginning")
     if not lines:
         store.discard()
-        for f in list(work.glob("edgedata_*.xml")) + list(work.glob("state_*.xml.gz")):
+        for f in (list(work.glob("edgedata_*.xml")) + list(work.glob("state_*.xml.gz"))
+                  + list(work.glob("vehicles_*.rou.xml"))):
             f.unlink()
     segments: list[dict] = []
     records: list[dict] = []
@@ -388,17 +396,16 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
         prev_state = work / state["segments"][-1]["state"] if state["segments"] else None
         if prev_state is not None and not prev_state.is_file():
             raise SimulationError(f"cannot resume: saved state {prev_state} is missing")
+        vehicles = work / f"vehicles_{tag}.rou.xml"
+        write_route_file(prep, begin, end, vehicles)
         opts = sumo_options(prep, begin=begin, end=end, additional=additional,
                             log_file=work / f"sumo_{tag}.log", state=prev_state)
+        opts += ["--route-files", str(vehicles.resolve())]
         try:
             libsumo.start([binary("sumo")] + opts)
         except libsumo.TraCIException as exc:
             raise SimulationError(f"SUMO failed to start: {exc} (see {work / f'sumo_{tag}.log'})") from None
         try:
-            known = set(libsumo.route.getIDList())      # routes restored from a state
-            for (o, d, k), rid in prep.route_ids.items():
-                if rid not in known:
-                    libsumo.route.add(rid, list(prep.mix.routes[o, d][k][0]))
             # meandata counts vehicles restored from a state as having entered their edge at the
             # load time; remember them to subtract from the segment's first interval.
             loaded_on_edge = {}
@@ -411,17 +418,7 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
                     for k in ("vehicles.inserted", "teleports.total")}
             prior = state["records"][-1] if state["records"] else {"inserted": 0, "teleports": 0}
             t = begin
-            hour_added = -1
             while t < end - 1e-6:
-                h = int(t // 3600)
-                if h != hour_added:
-                    lo, hi = max(begin, h * 3600.0), min(end, (h + 1) * 3600.0)
-                    for trip in trips_for_hour(prep.od, prep.spec, h, config.seed, prep.mix):
-                        if lo <= trip.depart < hi:
-                            libsumo.vehicle.add(trip.id, prep.route_ids[trip.origin, trip.dest, trip.route],
-                                                typeID="car", depart=f"{trip.depart:.2f}", departLane="best",
-                                                departSpeed="max")
-                    hour_added = h
                 t = min(end, (math.floor(t / INTERVAL + 1e-9) + 1) * INTERVAL)
                 libsumo.simulationStep(t)
 
@@ -442,6 +439,7 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
             raise SimulationError(f"SUMO error at t={libsumo.simulation.getTime():g} s: {exc}") from None
         finally:
             libsumo.close()
+            vehicles.unlink(missing_ok=True)
         seg = {"begin": begin, "end": end, "state": state_file.name, "entered_correction": loaded_on_edge,
                "edgedata": edgedata.name if edgedata else None,
                "wall_time_s": round(time.perf_counter() - seg_wall, 2)}
@@ -451,10 +449,13 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
         # keep the two newest states (the newest resumes; one spare)
         for old in sorted(work.glob("state_*.xml.gz"))[:-2]:
             old.unlink()
-        gt = _assemble(prep, state, rows, inst_edges, version, complete=(end >= config.end - 1e-6),
-                       hourly=hourly, wall_total=time.perf_counter() - wall0)
-        save_ground_truth(gt, config.output)
-        report(f"checkpoint at simulated hour {end / 3600:g}: {gt.n_intervals} intervals recorded, "
+        recorded = 0
+        if end > config.warmup + 1e-6:   # a dataset needs at least one interval: none during the warm-up
+            gt = _assemble(prep, state, rows, inst_edges, version, complete=(end >= config.end - 1e-6),
+                           hourly=hourly, wall_total=time.perf_counter() - wall0)
+            save_ground_truth(gt, config.output)
+            recorded = gt.n_intervals
+        report(f"checkpoint at simulated hour {end / 3600:g}: {recorded} intervals recorded, "
                f"{state['records'][-1]['running']} running, {state['records'][-1]['teleports']} teleports, "
                f"{seg['wall_time_s']:.0f} s wall")
     if gt is None:       # nothing left to do: rebuild the dataset from what is there
@@ -513,6 +514,7 @@ def _assemble(prep: Prepared, state: dict, rows: dict, edge_ids: tuple[str, ...]
         "complete": complete,
         "interval_s": INTERVAL,
         "flow_definition": FLOW_DEFINITION,
+        "vehicle_insertion": VEHICLE_INSERTION,
         "units": {"flow": "vehicles per interval", "density": "vehicles/km", "speed": "m/s"},
         "route_assignment": prep.assignment,
         "rerouting_period_s": c.rerouting_period,
