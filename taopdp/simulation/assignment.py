@@ -12,17 +12,21 @@ from __future__ import annotations
 
 import gzip
 import json
+import os
+import re
 import shutil
+import signal
+import subprocess
 import time
 import xml.etree.ElementTree as ET
-from collections import defaultdict
-from collections.abc import Mapping
+from collections import defaultdict, deque
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from taopdp.instance import atomic_write_text
 from taopdp.simulation.demand import DemandSpec, RouteMix, shortest_path_mix, trips_for_hour
 from taopdp.simulation.network import SumoNetwork
-from taopdp.simulation.sumo_env import PYTHON, SimulationError, run_checked, tool
+from taopdp.simulation.sumo_env import PYTHON, SimulationError, SumoNotFoundError, sumo_environ, tool
 
 VTYPE_XML = ('<vType id="car" vClass="passenger" speedFactor="normc(1,0.05,0.8,1.0)" '
              'length="5" minGap="2.5"/>')
@@ -30,9 +34,81 @@ VTYPE_XML = ('<vType id="car" vClass="passenger" speedFactor="normc(1,0.05,0.8,1
 TELEPORT = 300
 MIN_SHARE = 0.005
 
+#: ``progress(iteration, iterations, phase)`` of a route assignment: iteration 0-based, phase
+#: ``"routing"`` (duarouter) or ``"simulating"`` (the iteration's SUMO run).
+DuaProgress = Callable[[int, int, str], None]
+
+#: duaIterate prints (and flushes) ``> Executing step K`` when iteration K starts with its router,
+#: and ``>> Running simulation`` when that iteration's SUMO run starts.
+_STEP_LINE = re.compile(r"^> Executing step (\d+)\s*$")
+_SIMULATION_LINE = ">> Running simulation"
+
 
 def _open(path: Path):
     return gzip.open(path, "rt") if path.suffix == ".gz" else path.open()
+
+
+def parse_dua_line(line: str, iteration: int) -> tuple[int, str] | None:
+    """``(iteration, phase)`` if ``line`` of duaIterate's output starts a phase, else ``None``
+    (``iteration`` is the one in progress, kept for a ``>> Running simulation`` line)."""
+    m = _STEP_LINE.match(line.rstrip("\n"))
+    if m:
+        return int(m.group(1)), "routing"
+    if line.startswith(_SIMULATION_LINE):
+        return iteration, "simulating"
+    return None
+
+
+def _stop_group(proc: subprocess.Popen) -> None:
+    """End duaIterate and the duarouter/sumo processes it started (its own process group)."""
+    for sig, wait in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def run_dua(cmd: list[str], *, cwd: Path, log: Path, iterations: int,
+            progress: DuaProgress | None = None) -> None:
+    """Run duaIterate (``cmd``) in ``cwd``, its output streamed to ``log``, calling ``progress`` at
+    the start of every iteration's routing and simulation.
+
+    It runs in its own process group: on any exception in the caller (Ctrl-C, an error raised by
+    ``progress``) the group is ended before the exception propagates, so no router or SUMO process
+    outlives the run. A failure raises :class:`SimulationError` with the tail of the output.
+    """
+    env = sumo_environ()
+    env["PYTHONUNBUFFERED"] = "1"
+    try:
+        proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, start_new_session=True)
+    except FileNotFoundError:
+        raise SumoNotFoundError(f"cannot execute {cmd[0]!r}") from None
+    tail: deque[str] = deque(maxlen=4)
+    iteration = 0
+    try:
+        assert proc.stdout is not None
+        with log.open("w") as out:
+            for line in proc.stdout:
+                out.write(line)
+                if line.strip():
+                    tail.append(line.strip())
+                event = parse_dua_line(line, iteration)
+                if event is not None:
+                    iteration = event[0]
+                    if progress is not None:
+                        progress(event[0], iterations, event[1])
+        code = proc.wait()
+    except BaseException:
+        _stop_group(proc)
+        raise
+    if code != 0:
+        raise SimulationError(f"duaIterate failed (exit {code}): {' | '.join(tail)}")
 
 
 def write_taz_trips(path: Path, trips, vtype: str = VTYPE_XML) -> None:
@@ -46,11 +122,13 @@ def write_taz_trips(path: Path, trips, vtype: str = VTYPE_XML) -> None:
 
 def dua_route_mix(sumo_net: SumoNetwork, network, od: Mapping[tuple[int, int], float], *, scale: float,
                   seed: int, workdir: str | Path, iterations: int = 8, window: float = 7200.0,
-                  keep_files: bool = False) -> tuple[RouteMix, dict]:
+                  keep_files: bool = False, progress: DuaProgress | None = None) -> tuple[RouteMix, dict]:
     """Route mix per OD pair from duaIterate on ``window`` seconds of static demand.
 
     Returns the mix and an info dict (iterations, window, trips, wall time). Cached in
-    ``workdir/route_mix.json`` keyed by network, scale, seed, iterations and window.
+    ``workdir/route_mix.json`` keyed by network, scale, seed, iterations and window; the cache is
+    written (atomically) only when duaIterate has finished, so an interrupted assignment leaves no
+    cache and is recomputed by the next run. ``progress`` reports the iterations (:func:`run_dua`).
     """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
@@ -84,7 +162,7 @@ def dua_route_mix(sumo_net: SumoNetwork, network, od: Mapping[tuple[int, int], f
            "--no-gzip", "--clean-alt", "-w",
            "sumo--seed", str(seed), "duarouter--seed", str(seed)]
     t0 = time.perf_counter()
-    run_checked(cmd, cwd=run_dir, what="duaIterate", log=run_dir / "duaIterate.out")
+    run_dua(cmd, cwd=run_dir, log=run_dir / "duaIterate.out", iterations=iterations, progress=progress)
     wall = time.perf_counter() - t0
     last = iterations - 1
     cands = sorted(run_dir.glob(f"{last:03d}/*_{last:03d}.rou.alt.xml*"))

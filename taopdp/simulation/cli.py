@@ -69,7 +69,7 @@ def run_cmd(
 ) -> None:
     """Simulate through libsumo and record per-edge 10-minute flow, density and speed."""
     from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     from taopdp.library import resolve
     from taopdp.output_paths import check_file, check_folder
@@ -86,19 +86,30 @@ def run_cmd(
                     workdir=workdir)
     console = Console(stderr=True)
     show = not quiet and console.is_terminal
-    with Progress(TextColumn("[bold]simulating"), BarColumn(), TextColumn("{task.description}"),
+    with Progress(TextColumn("[bold]{task.fields[stage]}"), BarColumn(), TextColumn("{task.description}"),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=console, disable=not show) as bar:
-        task = bar.add_task("", total=cfg.end)
+        tasks: dict[str, TaskID] = {}
+
+        def assignment(k, n, phase):   # duaIterate iteration k (0-based) of n, routing or simulating
+            if "dua" not in tasks:
+                tasks["dua"] = bar.add_task("", total=n, stage="route assignment")
+            bar.update(tasks["dua"], completed=k + (0.5 if phase == "simulating" else 0.0),
+                       description=f"iteration {k + 1}/{n}: {phase}")
 
         def progress(t, end, rec):
-            bar.update(task, completed=t,
+            if "sim" not in tasks:
+                if "dua" in tasks:
+                    bar.update(tasks["dua"], completed=cfg.dua_iterations, description="done")
+                tasks["sim"] = bar.add_task("", total=cfg.end, stage="simulating")
+            bar.update(tasks["sim"], completed=t,
                        description=f"{t / 3600:6.2f}/{end / 3600:g} h  run {rec['running']} "
                        f"wait {rec['waiting']} tp {rec['teleports']}")
 
         def report(msg):
             (bar.console.print if show else _echo)(msg)
 
-        gt = run_simulation(cfg, resume=resume, progress=progress, report=report)
+        gt = run_simulation(cfg, resume=resume, progress=progress, report=report,
+                            assignment_progress=assignment)
     s = gt.metadata["stats"]
     typer.echo(f"{output}: {gt.n_edges} edges x {gt.n_intervals} intervals; "
                f"inserted {s['vehicles_inserted']}, "

@@ -34,7 +34,7 @@ import numpy as np
 from taopdp.checkpoint import Checkpoint, CheckpointError
 from taopdp.errors import TaopdpError
 from taopdp.instance import Instance, load_instance
-from taopdp.simulation.assignment import TELEPORT, VTYPE_XML, dua_route_mix
+from taopdp.simulation.assignment import TELEPORT, VTYPE_XML, DuaProgress, dua_route_mix
 from taopdp.simulation.dataset import GroundTruth, network_hash, save_ground_truth
 from taopdp.simulation.demand import (
     DEFAULT_SCALE,
@@ -160,8 +160,10 @@ class Prepared:
     route_ids: dict = field(default_factory=dict)     # (o, d, k) -> SUMO route id
 
 
-def prepare(config: RunConfig, *, report: Callable[[str], None] = log.info) -> Prepared:
-    """Build the network, the demand and the route mix (cached in the work directory)."""
+def prepare(config: RunConfig, *, report: Callable[[str], None] = log.info,
+            assignment_progress: DuaProgress | None = None) -> Prepared:
+    """Build the network, the demand and the route mix (cached in the work directory;
+    ``assignment_progress`` reports duaIterate's iterations, see :func:`~taopdp.simulation.assignment.run_dua`)."""
     from taopdp.library import resolve
 
     instance = load_instance(resolve(config.instance))
@@ -179,7 +181,7 @@ def prepare(config: RunConfig, *, report: Callable[[str], None] = log.info) -> P
                f"{config.dua_window_hours:g} h of static demand (cached in {work / 'route_mix.json'})")
         mix, info = dua_route_mix(sumo_net, instance.network, od, scale=config.scale, seed=config.seed,
                                   workdir=work, iterations=config.dua_iterations,
-                                  window=config.dua_window_hours * 3600.0)
+                                  window=config.dua_window_hours * 3600.0, progress=assignment_progress)
     # SUMO edge ids are the instance's (edge_map records it); translate anyway.
     emap = sumo_net.edge_map
     mix = RouteMix({p: tuple((tuple(emap[e] for e in r), pr) for r, pr in alts)
@@ -360,14 +362,17 @@ def _saved_state(store: Checkpoint, work: Path, resume: bool, report: Callable[[
 
 def run_simulation(config: RunConfig, *, resume: bool = False,
                    progress: Callable[[float, float, dict], None] | None = None,
-                   report: Callable[[str], None] = log.info) -> GroundTruth:
+                   report: Callable[[str], None] = log.info,
+                   assignment_progress: DuaProgress | None = None) -> GroundTruth:
     """Run (or resume) the recording simulation and write the dataset to ``config.output``.
 
-    ``progress(sim_time, end_time, record)`` is called every 10 simulated minutes; ``report`` gets
-    one-line messages (assignment, checkpoints, warnings). Returns the dataset.
+    ``progress(sim_time, end_time, record)`` is called every 10 simulated minutes,
+    ``assignment_progress(iteration, iterations, phase)`` at each phase of the route assignment
+    (when it is not cached); ``report`` gets one-line messages (assignment, checkpoints, warnings).
+    Returns the dataset.
     """
     wall0 = time.perf_counter()
-    prep = prepare(config, report=report)
+    prep = prepare(config, report=report, assignment_progress=assignment_progress)
     libsumo = import_libsumo()
     work = config.work_dir
     inst_edges = tuple(e.id for e in prep.instance.network.edges)
