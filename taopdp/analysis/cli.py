@@ -30,6 +30,9 @@ def mfd_cmd(
                                               callback=at_least(0, "h"))] = 2.0,
     seed: Annotated[int, typer.Option(help="seed (coverage subset, backend)", callback=at_least(0, "seed"))] = 0,
     backend: Annotated[str, typer.Option("--backend", "-b", help="enum, cpsat, highs, greedy")] = "enum",
+    error_model: Annotated[str | None, typer.Option(help="error model of the expected-error policy (`python -m "
+                                                         "taopdp.monitoring.policies.expected_error DATASET -o "
+                                                         "FILE`)")] = None,
     output: Annotated[Path, typer.Option("--output", "-o", help="output directory (written only when every "
                                                                 "run finished)")] = Path("results/mfd"),
     figures: Annotated[bool, typer.Option(help="write the PNG figures")] = True,
@@ -55,6 +58,14 @@ def mfd_cmd(
     if not (math.isfinite(start_min) and start_min >= 0):
         raise MFDError(f"--start-min: expected minutes >= 0, got {start_min!r}")
     runs = parse_runs(policies)
+    policy_params = {}
+    if error_model is not None:
+        from taopdp.monitoring.policies.expected_error import load_error_model
+
+        load_error_model(error_model)                # a bad file fails before any run
+        policy_params["expected-error"] = {"model": error_model}
+    if any(r.policy == "expected-error" for r in runs) and error_model is None:
+        raise MFDError("--policies: expected-error needs --error-model FILE")
     inst = load_instance(resolve(instance))
     gt = dataset_from_spec(dataset, inst)
     console = Console(stderr=True)
@@ -63,10 +74,11 @@ def mfd_cmd(
                   disable=quiet or not console.is_terminal) as bar:
         task = bar.add_task("", total=len(runs))
         study, _ = run_mfd_study(inst, gt, runs, flights=flights, start=60.0 * start_min, seed=seed,
-                                 backend=backend, skip_hours=skip_hours,
+                                 backend=backend, skip_hours=skip_hours, policy_params=policy_params,
                                  on_run=lambda lab, k, n: bar.update(task, completed=k, description=lab))
     paths = write_mfd_outputs(study, output, figures=figures)
     typer.echo(paths["errors_md"].read_text())
+    typer.echo(paths["loops_md"].read_text())
     typer.echo(f"written to {output}: " + ", ".join(sorted(p.name for p in paths.values())))
 
 

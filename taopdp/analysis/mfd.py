@@ -317,19 +317,25 @@ def study_from_results(results: dict[str, Any], gt, skip_hours: float = 2.0) -> 
 
 def run_mfd_study(instance, gt, runs: Sequence[PolicyRun] = PAPER_RUNS, *, flights: int = 48,
                   start: float = 0.0, seed: int = 0, backend: str = "enum", skip_hours: float = 2.0,
+                  policy_params: dict[str, dict[str, Any]] | None = None,
                   on_run=None) -> tuple[MFDStudy, dict[str, Any]]:
     """Fly each policy for ``flights`` legs from ``start`` and compare the MFDs (paper: 48 flights
-    = 24 h on the changing-demand dataset, latter 22 h shown). Returns the study and the runs."""
+    = 24 h on the changing-demand dataset, latter 22 h shown). ``policy_params`` maps a policy name
+    to its parameters (e.g. ``{"expected-error": {"model": FILE}}``). Returns the study and the runs."""
     from taopdp.monitoring.driver import run_policy
 
+    params = policy_params or {}
     results = {}
     for k, r in enumerate(runs):
         results[r.label] = run_policy(instance, gt, r.policy, flights=flights, start=start,
-                                      coverage=r.coverage, seed=seed, backend=backend)
+                                      coverage=r.coverage, seed=seed, backend=backend,
+                                      policy_params=params.get(r.policy))
         if on_run:
             on_run(r.label, k + 1, len(runs))
     study = study_from_results(results, gt, skip_hours)
     study.config.update({"flights": flights, "start": start, "seed": seed, "backend": backend,
                          "runs": [{"policy": r.policy, "coverage": r.coverage, "label": r.label}
                                   for r in runs]})
+    if params:
+        study.config["policy_params"] = {p: {k: str(v) for k, v in pp.items()} for p, pp in params.items()}
     return study, results

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from taopdp.analysis.figures import _color, _plt, _save
+from taopdp.analysis.hysteresis import PEAKS, PLANES, study_loops
 from taopdp.analysis.mfd import PLOTS, MFDSeries, MFDStudy, evaluate_fit, fit
 from taopdp.instance import atomic_write_text
 from taopdp.strict_json import dumps
@@ -16,8 +17,8 @@ AXIS = {"flow": "average flow (veh / 10 min)", "density": "average density (veh 
         "speed": "average speed (m / s)"}
 LABELS = {"ours": "Our Model", "linear": "Linear Info", "noinfo": "No Info", "otop-rv": "OTOP-RV",
           "otop-rv-100": "OTOP-RV, 100 % coverage"}
-#: Time-of-day windows of the hysteresis plots (paper: loading 6–10 h / 15–19 h, recovery to 13 h / 22 h).
-HYSTERESIS = (("morning", 4.0, 13.0), ("afternoon", 13.0, 23.5))
+#: Time-of-day windows of the hysteresis plots: the peak windows of the loop areas.
+HYSTERESIS = PEAKS
 
 
 def _label(x: str) -> str:
@@ -78,6 +79,48 @@ def errors_markdown(study: MFDStudy) -> str:
             f(e[c]) for c in ("rmse_flow", "rmse_density", "rmse_speed", "fit_rmse_flow_density",
                               "fit_rmse_speed_density", "fit_rmse_flow_speed")) + " |")
     return "\n".join(out) + "\n"
+
+
+def loops_markdown(study: MFDStudy) -> str:
+    """Loop areas (:mod:`taopdp.analysis.hysteresis`) of the truth and each reconstruction, with the
+    reconstruction's relative error, and the truth's speed drop at the peaks."""
+    lp = study_loops(study)
+
+    def f(x: float, pct: bool = False) -> str:
+        if not math.isfinite(x):
+            return "n/a"
+        return f"{100 * x:+.0f} %" if pct else f"{x:.2f}"
+
+    keys = [f"{peak}_{plane}" for peak, _, _ in PEAKS for plane, _, _ in PLANES]
+    heads = [f"{peak} {'q–k' if plane == 'flow_density' else 'v–k'} ({h0:g}–{h1:g} h)"
+             for peak, h0, h1 in PEAKS for plane, _, _ in PLANES]
+    out = ["**Hysteresis loop areas** (clockwise-positive shoelace area of the closed network "
+           "trajectory in each peak window, analysed intervals only; q–k in (veh/10 min)·(veh/km), "
+           "v–k in (m/s)·(veh/km); in brackets: error relative to the ground truth)",
+           "",
+           "| model | " + " | ".join(heads) + " |",
+           "|---|" + "---|" * len(keys)]
+    for row in lp["areas"]:
+        cells = [f(row[k]) + ("" if row["label"] == "truth" else f" ({f(row[k + '_rel_error'], True)})")
+                 for k in keys]
+        out.append(f"| {'ground truth' if row['label'] == 'truth' else _label(row['label'])} | "
+                   + " | ".join(cells) + " |")
+    d = lp["speed_drop"]
+    out += ["", f"Ground-truth network speed: {f(d['free_flow_speed'])} m/s at night (0–5 h); lowest "
+            + "; ".join(f"{peak} {f(d[peak + '_min_speed'])} m/s ({f(-d[peak + '_drop'], True)})"
+                        for peak, _, _ in PEAKS) + "."]
+    return "\n".join(out) + "\n"
+
+
+def loops_csv(study: MFDStudy) -> str:
+    """One row per series: its loop areas and (reconstructions) relative errors."""
+    rows = study_loops(study)["areas"]
+    cols = list(rows[-1])
+    lines = [",".join(cols)]
+    for r in rows:
+        lines.append(",".join(str(r[c]) if c == "label" else
+                              ("" if c not in r or not math.isfinite(r[c]) else f"{r[c]:.6g}") for c in cols))
+    return "\n".join(lines) + "\n"
 
 
 def plot_mfd(study: MFDStudy, xq: str, yq: str, model: str, path: Path, main: str = "ours") -> Path:
@@ -161,7 +204,14 @@ def mfd_json(study: MFDStudy) -> str:
                 v = None
             row[k] = v
         errors.append(row)
-    doc = {"config": study.config, "errors": errors}
+    loops = study_loops(study)
+    for row in [*loops["areas"], loops["speed_drop"]]:
+        for k, v in row.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                reasons[k] = ("the ground truth's loop area is 0" if k.endswith("rel_error")
+                              else "no interval with a defined speed in the window")
+                row[k] = None
+    doc = {"config": study.config, "errors": errors, "loops": loops}
     if reasons:
         doc["null_reasons"] = reasons
     return dumps(doc, indent=1, default=float) + "\n"
@@ -174,6 +224,8 @@ def write_mfd_outputs(study: MFDStudy, outdir: str | Path, figures: bool = True)
     for name, key, text in (("mfd-averages.csv", "averages_csv", averages_csv(study)),
                             ("mfd-errors.csv", "errors_csv", errors_csv(study)),
                             ("mfd-errors.md", "errors_md", errors_markdown(study)),
+                            ("mfd-loops.md", "loops_md", loops_markdown(study)),
+                            ("mfd-loops.csv", "loops_csv", loops_csv(study)),
                             ("mfd.json", "json", mfd_json(study))):
         atomic_write_text(out / name, text)
         paths[key] = out / name

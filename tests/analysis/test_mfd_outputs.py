@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 from cli_helpers import strict_loads
 
+from taopdp.analysis.mfd import MFDSeries
 from taopdp.analysis.mfd_report import errors_csv, mfd_json
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -19,7 +20,13 @@ def _study():
                             "nrmse_speed", "fit_rmse_flow_density", "fit_rmse_speed_density",
                             "q_max_truth", "q_max_estimate", "k_c_truth", "k_c_estimate")}
     row.update(label="ours", intervals=np.int64(12), fit_rmse_flow_speed=float("nan"), rmse_speed=np.float64(2.0))
-    return SimpleNamespace(config={"flights": 1, "start": 0.0}, errors=[row])
+    # a truth with a loop in each peak window and a defined night speed: the loops add no null
+    clock = np.array([1.0, 6.0, 7.0, 8.0, 14.0, 15.0, 16.0])
+    k, q, v = (np.array(a, dtype=float) for a in ([0, 0, 1, 1, 0, 1, 1], [0, 0, 1, 0, 0, 1, 0],
+                                                    [11, 10, 8, 9, 10, 7, 9]))
+    truth = MFDSeries("truth", np.arange(7) * 600.0, clock, q, k, v)
+    return SimpleNamespace(config={"flights": 1, "start": 0.0}, errors=[row], truth=truth,
+                           estimates={"ours": truth}, window=np.ones(7, dtype=bool))
 
 
 def test_mfd_json_null_with_reason():
