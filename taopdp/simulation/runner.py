@@ -394,7 +394,7 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
     version = sumo_version()
     gt = None
     for begin, end in todo:
-        seg_wall = time.perf_counter()
+        seg_wall, seg_cpu = time.perf_counter(), time.process_time()
         first_record = len(state["records"])
         tag = f"{int(begin):07d}"
         additional, edgedata = write_additional(work, begin, end, config.warmup, tag)
@@ -447,7 +447,8 @@ def run_simulation(config: RunConfig, *, resume: bool = False,
             vehicles.unlink(missing_ok=True)
         seg = {"begin": begin, "end": end, "state": state_file.name, "entered_correction": loaded_on_edge,
                "edgedata": edgedata.name if edgedata else None,
-               "wall_time_s": round(time.perf_counter() - seg_wall, 2)}
+               "wall_time_s": round(time.perf_counter() - seg_wall, 2),
+               "cpu_time_s": round(time.process_time() - seg_cpu, 2)}
         state["segments"].append(seg)
         state["wall_time_s"] = round(state["wall_time_s"] + seg["wall_time_s"], 2)
         store.append({"segment": seg, "records": state["records"][first_record:]})
