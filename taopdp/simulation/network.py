@@ -158,13 +158,16 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
         Output directory: ``net.net.xml``, ``taz.xml``, ``edge_map.json``, ``network.json``, plain
         XML inputs and the netconvert logs.
     od_file
-        TNTP OD matrix used to weight the signal splits (default: Sioux Falls).
+        TNTP OD matrix used to weight the signal splits (default: Sioux Falls). If its zones are
+        centroids with a TNTP net file beside it (Anaheim), the network is built with that file's
+        speeds, lanes from its capacities and signals at junctions only (:func:`road_plan`).
     speed
-        Speed limit on every edge (m/s).
+        Speed limit on every edge (m/s), unless ``od_file`` gives TNTP speeds.
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     net = instance.network
+    od = load_od(od_file, net)
     roads = _road_attributes(od_file, instance)
     layout = road_plan(instance, speed, roads)
     key = build_key(instance, None if od_file is None else str(od_file), speed, cycle, layout.rule)
@@ -177,7 +180,6 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
         except (json.JSONDecodeError, KeyError, OSError):
             pass
 
-    od = load_od(od_file, net)
     xy = _project(instance)
     nodes = ["<nodes>"]
     for n in net.nodes:
