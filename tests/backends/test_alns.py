@@ -1,5 +1,6 @@
 """The ``alns`` backend (taopdp.backends.alns): determinism, never above a proven optimum, the time
-limit, feasibility of every destroy operator, the adaptive weights and the acceptance.
+limit, feasibility of every destroy operator (road graphs and the dense engine), the route pool
+and its set-packing MIP, the adaptive weights and the acceptance.
 
 Brute force over every plan gives the optimum of seeded random tiny instances; Sioux Falls optima
 are the proven ones of the shared suite (taop-dp 19.822474, taop 56, otop-rv 38.379174).
@@ -11,6 +12,7 @@ import random
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 from brute_force import brute_force_optimum
 from tiny_instances import random_instance
@@ -18,7 +20,10 @@ from tiny_instances import random_instance
 from taopdp.backends import get_backend
 from taopdp.backends.alns import AlnsBackend, operators
 from taopdp.backends.alns.adaptive import Annealing, RouletteWheel
-from taopdp.backends.alns.backend import default_time_limit
+from taopdp.backends.alns.backend import DENSE_REPAIRS, default_time_limit
+from taopdp.backends.alns.dense import DESTROY as DENSE_DESTROY
+from taopdp.backends.alns.dense import DenseEngine
+from taopdp.backends.alns.pool import RoutePool, route_valuer
 from taopdp.backends.alns.problem import FastProblem
 from taopdp.backends.heuristic import evaluators
 from taopdp.backends.heuristic.search import Search
@@ -132,19 +137,15 @@ def _search(inst, name):
     return data, search
 
 
-@pytest.mark.parametrize(("path", "name", "ops"), [
-    (SIOUX, "taop-dp", operators.ROAD_DESTROY),
-    (SIOUX, "otop-rv", operators.ROAD_DESTROY),
-    (CHAO / "p2.3.d.txt", "top", operators.DENSE_DESTROY),
-])
-def test_destroy_and_repair_keep_every_rule(path, name, ops):
+@pytest.mark.parametrize("name", ["taop-dp", "otop-rv"])
+def test_destroy_and_repair_keep_every_rule(name):
     """Each operator, applied 25 times with a seeded generator: the plan passes the verifier,
     the counters equal a fresh recount, the evaluator equals the formulation's evaluate."""
-    inst = instance_from_chao(path) if path.suffix == ".txt" else load_instance(path)
+    inst = load_instance(SIOUX)
     data, search = _search(inst, name)
     form, rng, state = get_formulation(name), random.Random(5), search.state
     applied = 0
-    for op in ops:
+    for op in operators.ROAD_DESTROY:
         for _ in range(25):
             touched = op(search, rng)
             if touched is None:
@@ -160,6 +161,136 @@ def test_destroy_and_repair_keep_every_rule(path, name, ops):
             assert (pc, vc) == (state.pc, state.vc), op.__name__
             assert search.value() == pytest.approx(value, abs=1e-6), op.__name__
     assert applied > 0
+
+
+def test_runs_grow_with_the_route():
+    assert operators.max_run(5) == operators.MAX_RUN
+    assert operators.max_run(101) == 40
+
+
+def _engine(path: Path):
+    inst = instance_from_chao(path)
+    data, search = _search(inst, "top")
+    assert search.dense is not None                      # Chao TOP: the dense engine's case
+    engine = DenseEngine(search.problem, search.objective.prizes)
+    engine.set_routes(start_routes(search.problem))
+    return inst, search, engine
+
+
+def _check_engine(inst, search, engine) -> None:
+    """Budgets, vertex-once, cached lengths / free set against a recount, value = evaluate."""
+    form = get_formulation("top")
+    search.state.set_routes(engine.export())
+    plan = search.plan()
+    value = form.evaluate(inst, plan)
+    assert verify_plan(inst, form, plan, value).ok
+    fresh = DenseEngine(search.problem, search.objective.prizes)
+    fresh.set_routes(engine.export())
+    assert engine.length == pytest.approx(fresh.length)
+    assert (engine.free == fresh.free).all()
+    depots = sum(inst.prizes.get(v, 0.0) for v in inst.depots)
+    assert engine.value() + depots == pytest.approx(value)
+    for k in range(len(engine.routes)):                   # cached insertion costs are current
+        cached = engine._delta(k)
+        engine.delta[k] = None
+        assert cached == pytest.approx(engine._delta(k))
+
+
+@pytest.mark.parametrize("op", DENSE_DESTROY, ids=lambda f: f.__name__)
+def test_dense_engine_keeps_every_rule(op):
+    """Each dense destroy operator then each repair, 20 times: the plan passes the verifier and
+    the engine's caches equal a fresh recount."""
+    inst, search, engine = _engine(CHAO / "p3.4.k.txt")
+    engine.improve(list(range(len(engine.routes))), None, 0.0)
+    rng, gen = random.Random(3), np.random.default_rng(3)
+    applied = 0
+    for i in range(20):
+        touched = op(engine, rng)
+        if not touched:
+            continue
+        applied += 1
+        engine.improve(touched, gen, *DENSE_REPAIRS[i % len(DENSE_REPAIRS)])
+        _check_engine(inst, search, engine)
+    assert applied > 0
+
+
+def test_dense_local_search_moves():
+    """2-opt, replacement, relocation and 2-opt* each keep the rules and never lengthen
+    (2-opt, relocation, 2-opt*) or lose prize (replacement)."""
+    inst, search, engine = _engine(CHAO / "p4.3.e.txt")
+    engine.fill(np.random.default_rng(0), 1.0)
+    for k in range(len(engine.routes)):
+        before = engine.length[k]
+        engine.two_opt(k)
+        assert engine.length[k] <= before + 1e-9
+        value = engine.value()
+        engine.replace(k)
+        assert engine.value() >= value
+    total = sum(engine.length)
+    while engine.relocate() or engine.cross():
+        assert sum(engine.length) < total
+        total = sum(engine.length)
+    _check_engine(inst, search, engine)
+
+
+def test_dense_same_seed_same_plan():
+    inst = instance_from_chao(CHAO / "p3.4.k.txt")
+    a = solve(fast_alns(), inst, "top", seed=2, time_limit=120)
+    b = solve(fast_alns(), inst, "top", seed=2, time_limit=120)
+    assert a.termination is b.termination is TerminationCondition.COMPLETED
+    assert a.plan == b.plan
+    assert a.info["pool_mips"] > 0                       # the MIP step ran, and is deterministic
+
+
+@pytest.mark.parametrize("name", ["p2.2.i", "p2.3.j", "p3.4.s"])
+def test_dense_never_above_known_optimum(name):
+    known = {"p2.2.i": 230, "p2.3.j": 200, "p3.4.s": 670}      # proven optima (known_values.csv)
+    inst = instance_from_chao(CHAO / f"{name}.txt")
+    res = solve(fast_alns(), inst, "top", seed=0, time_limit=120)
+    assert res.objective <= known[name] + 1e-6
+
+
+@pytest.mark.parametrize("name", ["taop-dp", "taop", "top", "top-dp"])
+def test_pool_values_are_the_evaluator_values(name):
+    """A plan's per-route values add up to the evaluator's value (up to the depot constant)."""
+    inst = instance_from_chao(CHAO / "p2.3.d.txt") if name.startswith("top") else load_instance(SIOUX)
+    if name == "top-dp":
+        inst = replace(inst, decay=40.0)
+    _, search = _search(inst, name)
+    value = route_valuer(search.objective, search.problem)
+    assert value is not None
+    pb = search.problem
+    depots = sum(pb.prize[v] for v in range(pb.n) if pb.depot[v]) if name.startswith("top") else 0.0
+    total = sum(value(k, r) for k, r in enumerate(search.state.routes))
+    assert total + depots == pytest.approx(search.value())
+
+
+def test_no_pool_for_coupled_objectives():
+    _, search = _search(load_instance(SIOUX), "otop-rv")
+    assert route_valuer(search.objective, search.problem) is None
+
+
+def test_pool_mip_recombines_routes():
+    """Two plans, each with one good route: the MIP takes the good route of each, keeps the
+    sharing rule, and is never worse than the plan it starts from."""
+    inst = load_instance(SIOUX)
+    form = get_formulation("taop-dp")
+    _, search = _search(inst, "taop-dp")
+    pb, state = search.problem, search.state
+    pool = RoutePool(pb, route_valuer(search.objective, pb))
+    search.improve(False, float("inf"))
+    good = state.copy_routes()
+    plans = [[good[0], start_routes(pb)[1]], [start_routes(pb)[0], good[1]]]
+    for plan in plans:
+        pool.add(plan)
+    got = pool.solve(plans[0], 10.0)
+    assert got is not None
+    state.set_routes(got[1])
+    assert not any(state.conflicts(k) for k in range(len(got[1])))
+    assert search.value() == pytest.approx(got[0])
+    assert got[0] >= max(sum(route_valuer(search.objective, pb)(k, r) for k, r in enumerate(p)) for p in plans) - 1e-9
+    assert form.evaluate(inst, state.plan()) == pytest.approx(search.value())
+    assert pool.solve(plans[0], 10.0) is None                # nothing new since the last solve
 
 
 def test_fast_problem_matches_the_heuristic_problem():

@@ -21,14 +21,12 @@ Road graphs (arc routing):
   (:class:`~taopdp.backends.heuristic.perturbation.Ruin`), which can also eject conflicting
   routes.
 
-Dense graphs (node routing, TOP benchmarks): :func:`block_removal` (a block of consecutive
-vertices), :func:`vertex_removal` (random vertices), :func:`vertex_relocate` (visited vertices
-moved to another route, freeing time), :func:`route_reset`.
+Runs are up to :func:`max_run` edges long (a share of the route on long routes).
+Prize-only objectives on dense graphs (TOP) have their own engine, :mod:`~.dense`.
 
 Repair (:class:`Repair`): best gain-per-metre insertion of replacement paths with a random
 factor on each ratio (the construction of ``greedy``), then best-gain local search, only on the
-segments of the touched routes near their new parts (all routes on dense graphs, whose moves are
-vectorised and cached).
+segments of the touched routes near their new parts.
 """
 
 from __future__ import annotations
@@ -46,8 +44,10 @@ if TYPE_CHECKING:
     from taopdp.backends.heuristic.search import Search
     from taopdp.backends.heuristic.state import RouteState
 
-#: longest run of edges a destroy operator takes out (road graphs)
+#: longest run of edges a destroy operator takes out (road graphs): this many, or
+#: :data:`RUN_SHARE` of the route's edges on long routes
 MAX_RUN = 10
+RUN_SHARE = 0.4
 #: route vertices on each side of a new part whose segments the repair tries
 MARGIN = 2
 
@@ -75,12 +75,17 @@ def _fits(state: RouteState, k: int, p: int, q: int, seg: list[int]) -> bool:
     return new_len <= pb.uavs[k].length_budget
 
 
+def max_run(n: int) -> int:
+    """Longest run taken out of a route of ``n`` vertices."""
+    return max(MAX_RUN, int(RUN_SHARE * (n - 1)))
+
+
 def _run(state: RouteState, k: int, rng: random.Random, lo: int = 2) -> tuple[int, int] | None:
-    """A random segment ``(p, q)`` of route ``k`` with ``lo <= q − p <= MAX_RUN`` edges."""
+    """A random segment ``(p, q)`` of route ``k`` with ``lo <= q − p <= max_run(n)`` edges."""
     n = len(state.routes[k])
     if n - 1 < lo:
         return None
-    size = rng.randint(lo, min(MAX_RUN, n - 1))
+    size = rng.randint(lo, min(max_run(n), n - 1))
     p = rng.randrange(n - size)
     return p, p + size
 
@@ -90,7 +95,7 @@ def _routes(state: RouteState, least: int) -> list[int]:
 
 
 def segment_removal(search: Search, rng: random.Random) -> Touched | None:
-    """Replace a run of 2..:data:`MAX_RUN` edges by the shortest path between its ends avoiding
+    """Replace a run of 2..:func:`max_run` edges by the shortest path between its ends avoiding
     every pair of the run (a closed tour may instead collapse to the stay route)."""
     state, pb = search.state, search.problem
     ks = _routes(state, 2)
@@ -123,7 +128,7 @@ def path_reinsertion(search: Search, rng: random.Random, tries: int = 20) -> Tou
     r, cum = state.routes[k], state.cum[k]
     n = len(r)
     p = rng.randrange(n - 1)
-    q = rng.randint(p + 1, min(n - 1, p + MAX_RUN))
+    q = rng.randint(p + 1, min(n - 1, p + max_run(n)))
     su, sv = r[p], r[q]
     slack = pb.uavs[k].length_budget - cum[-1] + (cum[q] - cum[p])
     dist = pb.dist
@@ -245,78 +250,8 @@ def ruin_mix(search: Search, rng: random.Random) -> Touched | None:
     return {k: None for k, r in enumerate(search.state.routes) if r != before[k]} or None
 
 
-def block_removal(search: Search, rng: random.Random) -> Touched | None:
-    """Dense graphs: cut a block of consecutive vertices out of one route or all
-    (:meth:`Ruin.shake`)."""
-    before = search.state.copy_routes()
-    Ruin.shake(search, rng)
-    return {k: None for k, r in enumerate(search.state.routes) if r != before[k]} or None
-
-
-def vertex_removal(search: Search, rng: random.Random) -> Touched | None:
-    """Dense graphs: remove 1..⌈10 %⌉ of the visited vertices at random, joining their
-    neighbours directly where the edge exists."""
-    state, arc = search.state, search.problem.arc
-    visited = [(k, v) for k, r in enumerate(state.routes) for v in r[1:-1]]
-    if not visited:
-        return None
-    touched = set()
-    for k, v in rng.sample(visited, rng.randint(1, max(1, len(visited) // 10))):
-        r = state.routes[k]
-        if v not in r[1:-1]:
-            continue
-        i = r.index(v, 1)
-        if r[i + 1] in arc[r[i - 1]] and r[i - 1] != r[i + 1]:
-            state.replace(k, i - 1, i + 1, [r[i - 1], r[i + 1]])
-            touched.add(k)
-    return dict.fromkeys(sorted(touched)) or None
-
-
-def vertex_relocate(search: Search, rng: random.Random) -> Touched | None:
-    """Dense graphs: move 1-3 random visited vertices of one route each to its cheapest insertion
-    into another route that has the room (no value lost; the freed time goes to the repair)."""
-    state, pb = search.state, search.problem
-    if len(state.routes) < 2:
-        return None
-    ks = _routes(state, 2)
-    if not ks:
-        return None
-    a = rng.choice(ks)
-    arc = pb.arc
-    touched: Touched = {}
-    for _ in range(rng.randint(1, 3)):
-        ra = state.routes[a]
-        if len(ra) < 3:
-            break
-        i = rng.randrange(1, len(ra) - 1)
-        v, x, y = ra[i], ra[i - 1], ra[i + 1]
-        if y not in arc[x]:
-            continue
-        best = None
-        for b, rb in enumerate(state.routes):
-            if b == a or len(rb) < 2:
-                continue
-            room = pb.uavs[b].length_budget - state.cum[b][-1]
-            for j in range(len(rb) - 1):
-                p, q = rb[j], rb[j + 1]
-                if v not in arc[p] or q not in arc[v]:
-                    continue
-                extra = arc[p][v][0] + arc[v][q][0] - arc[p][q][0]
-                if extra <= room and (best is None or extra < best[0]):
-                    best = (extra, b, j)
-        if best is None:
-            continue
-        _, b, j = best
-        state.replace(a, i - 1, i + 1, [x, y])
-        rb = state.routes[b]
-        state.replace(b, j, j + 1, [rb[j], v, rb[j + 1]])
-        touched[a] = touched[b] = None
-    return touched or None
-
-
-#: operators per graph kind
+#: the destroy operators (road graphs; dense graphs have :mod:`~taopdp.backends.alns.dense`)
 ROAD_DESTROY = (segment_removal, path_reinsertion, run_relocate, route_exchange, route_reset, ruin_mix)
-DENSE_DESTROY = (block_removal, vertex_removal, vertex_relocate, route_reset)
 
 
 @dataclass(frozen=True)
@@ -337,9 +272,6 @@ class Repair:
 
     def __call__(self, search: Search, touched: Touched, rng: random.Random, deadline: float) -> bool:
         """Repair; ``False`` if the deadline passed."""
-        if search.dense is not None:
-            return (search.improve(True, deadline, rng, self.noise)
-                    and search.improve(False, deadline))
         regions = {k: None if v is None else set(v) for k, v in touched.items()}
         if self.sequential:
             order = list(regions)
