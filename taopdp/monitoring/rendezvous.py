@@ -9,10 +9,11 @@ predictor answers, at any moment of leg ``h``, with a :class:`Target`: a vertex 
     Today's behaviour: the scheduled rendezvous ``cycle[h + 1]``, whatever the bus does.
 ``live``
     From the bus's live position and predicted travel times (length / mean speed of the vehicles
-    on each edge over the last 3 minutes, :meth:`LiveSession.travel_time`; scheduled stops ahead add
-    ``max(dwell, until − arrival)``): the furthest vertex of the route, up to the leg's scheduled
-    stop, that the bus is predicted to reach by the end of the flight; if it reaches none, the next
-    vertex ahead of it. Hysteresis (``tolerance`` s) keeps the current target while the bus is
+    on each edge over the last 3 minutes, :meth:`LiveSession.travel_time`; on the bus's current edge
+    its own mean speed if lower, once it has driven 3 minutes since its last stop: a held bus;
+    scheduled stops ahead add ``max(dwell, until − arrival)``): the furthest vertex of the route, up
+    to the leg's scheduled stop, that the bus is predicted to reach by the end of the flight; if it
+    reaches none, the next vertex ahead of it. Hysteresis (``tolerance`` s) keeps the current target while the bus is
     predicted there by ``t_end + tolerance`` and no further vertex by ``t_end − tolerance``.
 
 Add a predictor: a class with ``name`` and ``predict`` (the :class:`RendezvousPredictor` protocol)

@@ -10,7 +10,8 @@ instance becomes one bus that drives in the simulated traffic (so it is late in 
 * a **busStop** at the end of the last edge of each leg (the edge that enters the rendezvous
   vertex), on its rightmost lane;
 * per leg one **stop** there with ``duration = dwell`` (the minimum stop, the battery swap) and
-  ``until = t0 + (h + 1) · period`` (the timetable: an early bus waits for its departure time);
+  ``until = t0 + (h + 1) · period`` (the timetable: an early bus waits for its departure time), off
+  the lane (a parking stop, given by :mod:`taopdp.simulation.live`);
 * the bus departs ``cycle[0]`` at ``t0`` (the run start, simulation seconds) from position 0 of the
   first edge. Its vType ``gvbus`` turns SUMO's rerouting device off (the route is the line).
 

@@ -50,6 +50,9 @@ _FRESH_STARTS = 0
 SPEED_SAMPLE = 10
 SPEED_WINDOW = 180
 MIN_SPEED = 1.0
+#: Stop flag of the GV stops: the bus waits off the lane (44 of Sioux Falls' 76 edges have one lane; a
+#: GV waiting up to a whole leg at its rendezvous would block the road behind it).
+PARKING = 1  # libsumo.constants.STOP_PARKING
 
 
 @dataclass(frozen=True)
@@ -77,7 +80,9 @@ class BusSnapshot:
         Index of the route edge the bus is on (or about to enter from a junction); ``-1`` before it
         departed, ``len(route)`` after it arrived.
     remaining
-        Predicted time to the end of the current edge (s): remaining length / current edge speed.
+        Predicted time to the end of the current edge (s): remaining length / the edge's speed, or
+        the bus's own mean speed if lower and it has driven a whole speed window without a stop (a
+        bus held on a multi-lane edge while the traffic passes it).
     stopped
         The bus is at a stop at the end of edge ``route_index`` (its head vertex is reached).
     edge_times
@@ -138,10 +143,13 @@ class LiveSession:
             self._bus_add = work / "live-buses.add.xml"
             self._bus_add.write_text(bus_additional_xml(lines, self.prep.instance))
         self._line = {ln.uav: ln for ln in (lines or ())}
+        # the flows are the road traffic without the GVs (a bus leaving its parking stop re-enters the lane)
+        self._bus_ids = frozenset(ln.vehicle for ln in (lines or ()))
         net = self.prep.instance.network
         self._row = {e: i for i, e in enumerate(self.edges)}
         self._length = [e.length for e in net.edges]
         self._speeds: list[list[float]] = [[] for _ in self.edges]
+        self._bus_speeds: dict[str, list[float]] = {ln.uav: [] for ln in (lines or ())}  # since its last stop
         self._added: dict[str, int] = {}  # scheduled stops given to SUMO so far, per bus
         # per stop: the last earlier route index with the same edge (-1: none); see _give_stops
         self._add_after = {ln.uav: [max((j for j in range(s.route_index) if ln.edges[j] == ln.edges[s.route_index]),
@@ -216,7 +224,8 @@ class LiveSession:
         after = self._add_after[uav]
         while k < len(line.stops) and after[k] < idx:
             s = line.stops[k]
-            self._sumo.vehicle.setBusStop(line.vehicle, s.stop_id, duration=line.dwell, until=s.until)
+            self._sumo.vehicle.setBusStop(line.vehicle, s.stop_id, duration=line.dwell, until=s.until,
+                                          flags=PARKING)
             k += 1
         self._added[uav] = k
 
@@ -255,7 +264,7 @@ class LiveSession:
                 for i, e in enumerate(self.edges):
                     cur = set(res[e][const])
                     if col is not None:
-                        col[i] += len(cur - prev[i])
+                        col[i] += len(cur - prev[i] - self._bus_ids)
                     prev[i] = cur
                 self.complete_until = max(self.complete_until, int(math.floor((now - self.t0) / INTERVAL + 1e-9)))
             if self.lines:
@@ -278,11 +287,24 @@ class LiveSession:
     # -- buses -----------------------------------------------------------------------------------
 
     def _sample_speeds(self) -> None:
+        """One speed sample per edge (SUMO's mean speed of the vehicles on it; a GV parked at its stop
+        is off the lane and not among them)."""
         ls = self._sumo
+        n = SPEED_WINDOW // SPEED_SAMPLE
         for i, e in enumerate(self.edges):
             self._speeds[i].append(ls.edge.getLastStepMeanSpeed(e))
-            if len(self._speeds[i]) > SPEED_WINDOW // SPEED_SAMPLE:
+            if len(self._speeds[i]) > n:
                 self._speeds[i].pop(0)
+        running = known_vehicles(ls)
+        for line in self.lines or ():
+            own = self._bus_speeds[line.uav]
+            tr = self._track.get(line.uav)
+            if tr is None or tr[1] or line.vehicle not in running:  # at a stop (or not driving): restart
+                own.clear()
+                continue
+            own.append(ls.vehicle.getSpeed(line.vehicle))
+            if len(own) > n:
+                own.pop(0)
 
     def travel_time(self, edge: str) -> float:
         """Predicted traversal time of ``edge`` (s): length / its mean speed over the last
@@ -348,7 +370,11 @@ class LiveSession:
                 length = ls.lane.getLength(f"{edge}_0")
                 if road == edge:
                     left = max(0.0, length - ls.vehicle.getLanePosition(line.vehicle))
-                    remaining = self.travel_time(edge) * left / max(length, 1e-6)
+                    speed = length / max(self.travel_time(edge), 1e-6)
+                    own = self._bus_speeds[uav]
+                    if len(own) == SPEED_WINDOW // SPEED_SAMPLE:
+                        speed = min(speed, max(sum(own) / len(own), MIN_SPEED))
+                    remaining = left / speed
                 elif not road.startswith(":"):  # not yet on its first edge
                     remaining = self.travel_time(edge)
                 # on a junction after edge idx: its head vertex is reached (remaining 0)
@@ -373,7 +399,7 @@ class LiveSession:
         edge = line.edges[route_index]
         length = ls.lane.getLength(f"{edge}_0")
         ls.vehicle.insertStop(veh, k, edge, pos=max(0.1, length - 1.0), laneIndex=0, duration=line.dwell,
-                              until=until)
+                              until=until, flags=PARKING)
         mine.append([route_index, until])
 
     def _pending_stops(self, uav: str) -> list[int]:
@@ -404,7 +430,7 @@ class LiveSession:
         return {"passages": {u: {str(i): v for i, v in p.items()} for u, p in self.passages.items()},
                 "meetings": self.meetings, "track": {u: list(v) for u, v in self._track.items()},
                 "held": sorted(self._held), "complete_until": self.complete_until, "speeds": self._speeds,
-                "added": self._added}
+                "bus_speeds": self._bus_speeds, "added": self._added}
 
     def restore(self, d: dict, counts: np.ndarray) -> None:
         """Undo :meth:`to_dict` (and the counts so far) after loading a state."""
@@ -414,6 +440,7 @@ class LiveSession:
         self._held = set(d["held"])
         self.complete_until = int(d["complete_until"])
         self._speeds = [list(v) for v in d["speeds"]]
+        self._bus_speeds = {u: list(v) for u, v in d["bus_speeds"].items()}
         self._added = {u: int(k) for u, k in d["added"].items()}
         self.counts[:, : counts.shape[1]] = counts
 

@@ -21,7 +21,7 @@ from taopdp.monitoring.driver import run_policy
 from taopdp.monitoring.rendezvous import LivePredictor, PredictorError, Target, TimetablePredictor, get_predictor
 from taopdp.simulation.buses import bus_lines
 from taopdp.simulation.dataset import load_ground_truth
-from taopdp.simulation.live import BusSnapshot
+from taopdp.simulation.live import PARKING, BusSnapshot, LiveSession
 from taopdp.simulation.sumo_env import sumo_environ
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -79,6 +79,36 @@ def test_predictor_registry():
         get_predictor("crystal-ball")
     with pytest.raises(PredictorError, match="tolerance"):
         get_predictor("live", tolerance=-1)
+
+
+def test_gv_stops_are_off_the_lane(line):
+    """A GV waits up to a whole leg at its rendezvous: its stops are parking stops, so it does not
+    block a one-lane road (before: the other line's bus, predicted behind it, was rerouted in every
+    other leg of the 24-h daily run). Checked on the calls LiveSession makes to libsumo."""
+    calls = []
+
+    class Vehicle:
+        def setBusStop(self, veh, stop, **kw):
+            calls.append(("setBusStop", veh, stop, kw))
+
+        def insertStop(self, veh, k, edge, **kw):
+            calls.append(("insertStop", veh, edge, kw))
+
+    class Lane:
+        def getLength(self, lane):
+            return 100.0
+
+    class Sumo:
+        vehicle, lane = Vehicle(), Lane()
+
+    s = LiveSession.__new__(LiveSession)   # no SUMO: only the stop bookkeeping
+    s._ls, s._line, s._added = Sumo(), {line.uav: line}, {line.uav: 0}
+    s._add_after = {line.uav: [-1] * len(line.stops)}
+    s.passages, s.meetings = {line.uav: {}}, {}
+    s._give_stops(line.uav, 0)
+    s.set_meeting(line.uav, 1, 1800.0)
+    assert [c[0] for c in calls] == ["setBusStop", "setBusStop", "insertStop"]
+    assert all(c[3]["flags"] == PARKING == 1 for c in calls)
 
 
 # -- SUMO runs -------------------------------------------------------------------------------------
