@@ -169,26 +169,23 @@ class AlnsBackend(Backend):
         cur = search.value()
 
         def recombine(until: float) -> bool:
-            """Set-packing MIP over the pool; the search moves to its plan if that is better.
-            ``True`` if it gave a new best plan."""
+            """Set-packing MIP over the pool; when its plan beats the best plan, the search goes
+            on from it (else it stays where it is). ``True`` if it gave a new best plan."""
             nonlocal best, best_plan, best_routes, found_at, cur, mips
-            if pool is None:
+            if pool is None or valuer is None:
                 return False
             pool.add(state.routes)
             got = pool.solve(state.routes, until - time.perf_counter())
             if got is None:
                 return False
             mips += 1
-            saved = state.copy_routes()
+            if got[0] <= sum(valuer(k, r) for k, r in enumerate(best_routes)) + eps:
+                return False
             state.set_routes(got[1])
             search.improve(False, until)
-            val = search.value()
-            if val <= cur + eps:
-                state.set_routes(saved)
-                return False
-            cur = val
             plan = search.plan()
             true = evaluate(plan)
+            cur = search.value()
             if true <= best + eps:
                 return False
             best, best_plan, best_routes = true, plan, state.copy_routes()
@@ -241,8 +238,6 @@ class AlnsBackend(Backend):
                 cur = search.value()
                 anneal.reheat(best)
         if pool is not None and time.perf_counter() < deadline:
-            state.set_routes(best_routes)
-            cur = search.value()
             recombine(deadline)
         log.append(f"{it} iterations; best {best:.6f} found after {found_at:.3f} s; "
                    f"destroy weights {[round(w, 2) for w in dwheel.weights]}, "
@@ -277,7 +272,9 @@ class AlnsBackend(Backend):
         ok = True
 
         def recombine(until: float) -> bool:
-            nonlocal mips, cur
+            """Set-packing MIP over the pool; when its plan beats the best plan, the engine
+            goes on from it and ``True`` (else the engine stays where it is)."""
+            nonlocal mips, cur, best, best_snap, found_at
             if pool is None:
                 return False
             pool.add(engine.export())
@@ -285,9 +282,14 @@ class AlnsBackend(Backend):
             if got is None:
                 return False
             mips += 1
+            if got[0] <= best + eps:
+                return False
             engine.set_routes(got[1])
             engine.improve([], None, 0.0)
-            cur = engine.value()
+            best = cur = engine.value()
+            best_snap = engine.snapshot()
+            found_at = time.perf_counter() - t0
+            log.append(f"pool MIP {mips} ({len(pool)} routes): {best:g} after {found_at:.3f} s")
             return True
 
         while stale < self.patience:
@@ -296,11 +298,9 @@ class AlnsBackend(Backend):
                 break
             it += 1
             stale += 1
-            if (pool is not None and it % self.pool_every == 0
-                    and recombine(min(deadline, time.perf_counter() + reserve)) and cur > best + eps):
-                best, best_snap, stale = cur, engine.snapshot(), 0
-                found_at = time.perf_counter() - t0
-                log.append(f"pool MIP {mips} ({len(pool)} routes): {best:g} after {found_at:.3f} s")
+            if pool is not None and it % self.pool_every == 0 and recombine(
+                    min(deadline, time.perf_counter() + reserve)):
+                stale = 0
                 anneal.reheat(best)
             d, rp = wheel.pick(rng), rwheel.pick(rng)
             saved = engine.snapshot()
@@ -330,14 +330,9 @@ class AlnsBackend(Backend):
                 engine.restore(best_snap)
                 cur = best
                 anneal.reheat(best)
-        engine.restore(best_snap)
         if pool is not None and time.perf_counter() < deadline:
             recombine(deadline)
-            if engine.value() > best + eps:
-                best, best_snap = engine.value(), engine.snapshot()
-                found_at = time.perf_counter() - t0
-                log.append(f"pool MIP {mips} ({len(pool)} routes): {best:g} after {found_at:.3f} s")
-            engine.restore(best_snap)
+        engine.restore(best_snap)
         search.state.set_routes(engine.export())
         plan = search.plan()
         value = declared.evaluate(problem.instance, plan)
