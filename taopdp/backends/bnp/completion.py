@@ -15,10 +15,15 @@ Two relaxations of the rest of the route, both valid for any start time ``t' ≤
   orienteering literature, e.g. Keshtkaran et al. 2016 for the knapsack-type bounds of TOP).
 
 The bound at a grid time not after ``t`` bounds every completion from ``t``, so one table per
-pricing call answers every label in O(1).
+pricing call answers every label in O(1). A second table bounds the *prefix* of a route (what a
+backward label of the bidirectional labelling can still collect before it): the same two
+relaxations with the values at time 0 and the capacity on the grid.
 """
 
 from __future__ import annotations
+
+import bisect
+import math
 
 import numpy as np
 
@@ -27,7 +32,8 @@ GRID = 256
 
 
 class CompletionBound:
-    """Table ``ub[g]`` bounding the reduced profit collectable after time ``g·step``.
+    """Tables bounding the reduced profit collectable after time ``g·step`` (``ub[g]``) and
+    within the first ``g·step`` of flight (``prefix[g]``).
 
     Parameters
     ----------
@@ -65,10 +71,50 @@ class CompletionBound:
         V = np.maximum(A[None, :] - B[None, :] * t[:, None], 0.0)
         ub = np.minimum(_knapsack(V, K, cap), _sequencing(V, B, W, cap)) if len(A) else np.zeros(GRID)
         self.ub = [*np.maximum(ub, 0.0).tolist(), 0.0]
+        V0 = np.broadcast_to(np.maximum(A, 0.0)[None, :], (GRID, len(A)))
+        pre = np.minimum(_knapsack(V0, K, t), _sequencing(V0, B, W, t)) if len(A) else np.zeros(GRID)
+        #: ``prefix[g]``: the most a route collects in its first ``g·step`` of flight
+        self.prefix = np.maximum(pre, 0.0).tolist()
+        self._hull(self.prefix)
 
     def at(self, t: float) -> float:
         g = int(t * self.inv)
         return self.ub[g] if g < GRID else 0.0
+
+    def within(self, c: float) -> float:
+        """Bound on the reduced profit of the arcs flown in the first ``c`` of a route."""
+        return self.prefix[min(math.ceil(c * self.inv), GRID - 1)]
+
+    def _hull(self, prefix: list[float]) -> None:
+        """Upper concave envelope of the prefix table, each value moved one grid step earlier (so
+        the envelope bounds ``within`` at every capacity), for :meth:`joined`."""
+        xs: list[float] = []
+        ys: list[float] = []
+        for g, y in enumerate(prefix):
+            x = max(g - 1, 0) * self.step
+            if xs and x == xs[-1]:
+                ys[-1] = max(ys[-1], y)
+                continue
+            while len(xs) >= 2 and (ys[-1] - ys[-2]) * (x - xs[-2]) <= (y - ys[-2]) * (xs[-1] - xs[-2]):
+                xs.pop()
+                ys.pop()
+            xs.append(x)
+            ys.append(y)
+        self.hx, self.hy = xs, ys
+        #: negated slopes of the envelope's pieces (increasing), for bisection
+        self.hs = [-(ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k]) for k in range(len(xs) - 1)]
+
+    def joined(self, slope: float, lo: float, hi: float) -> float:
+        """Bound on ``within(t) − slope·t`` over departure times ``t ∈ [lo, hi]``: what a
+        backward label worth ``C − slope·t`` (left at t) adds to ``C`` with its prefix."""
+        xs, ys = self.hx, self.hy
+        k = bisect.bisect_left(self.hs, -slope)           # the envelope's vertex of slope ``slope``
+        t = min(max(xs[k], lo), hi) if hi >= lo else lo
+        if t >= xs[-1]:
+            return ys[-1] - slope * t
+        j = bisect.bisect_right(xs, t) - 1
+        y = ys[j] + (ys[j + 1] - ys[j]) * (t - xs[j]) / (xs[j + 1] - xs[j])
+        return y - slope * t
 
 
 def _knapsack(V: np.ndarray, w: np.ndarray, cap: np.ndarray) -> np.ndarray:

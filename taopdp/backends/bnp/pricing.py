@@ -14,8 +14,13 @@ Feillet & Gendreau 2007; ng-routes of Baldacci, Mingozzi & Roberti 2011):
   still repeat a vertex, the repeated vertex joins the neighbourhoods of the vertices on the
   cycle (decremental state-space relaxation, DSSR) and the pricing runs again, so that every
   column that reaches the master is elementary (eq. 7);
-- heuristic pricing first: the same labelling with dominance on (time, profit) alone and few
-  labels per vertex, exact pricing only when it finds nothing.
+- heuristic pricing first: the same labelling on elementary paths (the memory holds every
+  vertex visited), with dominance on (time, profit) alone and few labels per vertex, widened
+  (:data:`HEURISTIC_WIDTHS`) before the exact pricing runs;
+- bidirectional labelling with the midpoint ``T/2`` for open routes without decay (see
+  :meth:`Pricer._label`);
+- every exact round, relaxed or not, bounds the best elementary route (``Priced.best``: the
+  Lagrangian bound of :mod:`.search` at every iteration).
 """
 
 from __future__ import annotations
@@ -37,10 +42,10 @@ RC_EPS = 1e-6
 #: memory starts as the current and previous vertex only and grows by DSSR where cycles appear,
 #: which measured fastest on both road networks and Chao's complete graphs (vs 8)
 NG_SIZE = 1
-#: labels kept per vertex by the heuristic pricing
-HEURISTIC_WIDTH = 3
-#: DSSR rounds of the heuristic pricing before the exact one takes over
-HEURISTIC_ROUNDS = 3
+#: labels kept per vertex by the heuristic pricing runs, tried in turn until one finds a column
+HEURISTIC_WIDTHS = (3, 12, 40)
+#: best paths of the relaxation kept per labelling run (columns and DSSR cycles come from these)
+TOP_PATHS = 120
 
 
 class OutOfTime(Exception):
@@ -51,8 +56,8 @@ class OutOfTime(Exception):
 class Priced:
     """Outcome of one pricing call: elementary columns (arc lists) with their reduced profits.
 
-    ``best`` bounds the reduced profit of every elementary route: the labelling's maximum after
-    an exact run, the completion bound of the whole route after a heuristic one.
+    ``best`` bounds the reduced profit of every elementary route: the least of the completion
+    bound of the whole route and, after an exact run, the maxima of its ng-relaxed rounds.
     """
 
     columns: list[tuple[tuple[int, ...], float]]
@@ -74,6 +79,11 @@ class Pricer:
         self.dt = np.array(net.dt)
         self.weight = self.dt if group_by_pair else self._visit_times()[self.groups]
         self.beta = np.array(net.slope)
+        self.proven = math.inf
+        self.decaying = any(b > 0.0 for b in net.slope)
+        self.inc: dict[int, list[int]] = {v: [] for v in net.out}
+        for a, h in enumerate(net.head):
+            self.inc[h].append(a)
 
     def _visit_times(self) -> np.ndarray:
         """Per vertex, half the least time of an arc in plus an arc out (from and to distinct
@@ -114,7 +124,7 @@ class Pricer:
         return ng
 
     def price(self, alpha: list[float], sigma: float, banned: frozenset[int], deadline: float,
-              heuristic: bool, max_columns: int = 30) -> Priced:
+              width: int | None, max_columns: int = 30) -> Priced:
         """Best elementary columns of reduced profit > RC_EPS.
 
         Parameters
@@ -127,8 +137,9 @@ class Pricer:
             Arcs closed at this branch-and-price node.
         deadline
             ``time.perf_counter()`` value after which :class:`OutOfTime` is raised.
-        heuristic
-            Restricted label sets (few labels per vertex, no memory in the dominance).
+        width
+            Heuristic pricing: at most this many labels per vertex, elementary paths (the memory
+            holds every vertex visited) and no memory in the dominance. ``None``: exact.
         max_columns
             At most this many columns are returned.
 
@@ -137,16 +148,12 @@ class Pricer:
         Priced
             The columns; ``best`` bounds every elementary route's reduced profit.
         """
-        net = self.net
-        mask = np.ones(net.n_arcs, dtype=bool)
-        if banned:
-            mask[list(banned)] = False
-        a = np.asarray(alpha)
-        bound = CompletionBound(self.groups[mask], a[mask], self.beta[mask], self.dt[mask], self.weight[mask],
-                                net.bounds.limit)
-        labels = rounds = 0
+        bound = self.completion(alpha, banned)
+        #: bound on the reduced profit of every elementary route at these duals, so far
+        self.proven = bound.at(0.0) - sigma
+        labels = 0
         while True:
-            ends, n = self._label(alpha, sigma, banned, bound, deadline, heuristic)
+            ends, n = self._label(alpha, sigma, banned, bound, deadline, width or 0)
             labels += n
             ends.sort(key=lambda x: -x[1])
             best = ends[0][1] if ends else -math.inf
@@ -163,11 +170,20 @@ class Pricer:
                 for v, inner in cycle:
                     for u in inner:
                         self.ng[u] |= self.bit[v]
-            rounds += 1
-            if columns or not cycles or (heuristic and rounds >= HEURISTIC_ROUNDS):
-                if heuristic:                             # the completion bound from s at time 0
-                    best = bound.at(0.0) - sigma
-                return Priced(columns, best, labels)
+            if not width:                                 # each ng-relaxed round bounds them too
+                self.proven = min(self.proven, best)
+            if columns or not cycles:
+                return Priced(columns, self.proven, labels)
+
+    def completion(self, alpha: list[float], banned: frozenset[int]) -> CompletionBound:
+        """The completion bounds of the arcs open at a node, at the reduced values ``alpha``."""
+        net = self.net
+        mask = np.ones(net.n_arcs, dtype=bool)
+        if banned:
+            mask[list(banned)] = False
+        a = np.asarray(alpha)
+        return CompletionBound(self.groups[mask], a[mask], self.beta[mask], self.dt[mask], self.weight[mask],
+                               net.bounds.limit)
 
     def _repeated(self, arcs: tuple[int, ...]) -> list[tuple[int, list[int]]] | None:
         """Repeated vertices of a path with the vertices strictly between two visits (None: elementary)."""
@@ -183,14 +199,106 @@ class Pricer:
             pos[v] = i
         return out or None
 
-    def _label(self, alpha, sigma, banned, bound, deadline, heuristic):
+    def _label(self, alpha: list[float], sigma: float, banned: frozenset[int], bound: CompletionBound,
+               deadline: float, width: int) -> tuple[list[tuple[tuple[int, ...], float]], int]:
+        """The relaxation's best paths (arcs, reduced profit), best first, and the labels created.
+
+        An open route without decaying profits is labelled from both ends (Righini & Salani
+        2006): forward labels are extended while their time is at most ``T/2``, backward labels
+        while their duration is, and the two meet at a vertex; every path within the budget is
+        found, since its first vertex reached after ``T/2`` has a forward label and a backward one.
+        A closed tour is labelled forward only (its return to s must not retrace the pair it left
+        by, eq. 5), and so are decaying profits: a backward label's value then depends on its
+        departure time, its dominance compares ranges and was measured several times slower than
+        the forward labels on Berlin-Friedrichshain.
+        """
         net = self.net
+        thr = sigma + RC_EPS
+        top: list[tuple[float, int, tuple]] = []
+        seq = 0
+
+        def offer(rc: float, path: tuple) -> None:
+            nonlocal seq
+            seq += 1
+            if len(top) < TOP_PATHS:
+                heapq.heappush(top, (rc, seq, path))
+            elif rc > top[0][0]:
+                heapq.heapreplace(top, (rc, seq, path))
+
+        if net.start == net.end or self.decaying:
+            fw = _Forward(self, alpha, sigma, banned, bound, deadline, width, math.inf)
+            for i, a, rc in fw.ends:
+                offer(rc, (fw, i, a))
+            n = len(fw.T)
+        else:
+            mid = 0.5 * net.bounds.limit
+            fw = _Forward(self, alpha, sigma, banned, bound, deadline, width, mid)
+            bw = _Backward(self, alpha, sigma, banned, bound, deadline, width, mid)
+            n = len(fw.T) + len(bw.D)
+            for i, a, rc in fw.ends:
+                offer(rc, (fw, i, a))
+            for j, a, rc in bw.ends:
+                offer(rc, (bw, j, a))
+            limit = net.bounds.limit
+            T, P, M = fw.T, fw.P, fw.M
+            D, C, S, MB = bw.D, bw.C, bw.S, bw.M
+            bit = self.bit
+            steps = 0
+            for v, flist in fw.done.items():
+                blist = bw.done.get(v)
+                if not flist or not blist:
+                    continue
+                bs = sorted(blist, key=lambda b: -C[b])
+                c_max = C[bs[0]]
+                bv = bit[v]
+                for f in flist:
+                    pf, tf, mf = P[f], T[f], M[f]
+                    cut = thr - pf
+                    if c_max <= cut:
+                        continue
+                    steps += 1
+                    if steps & 63 == 0 and time.perf_counter() > deadline:
+                        raise OutOfTime
+                    room = limit - tf
+                    for b in bs:
+                        cb = C[b]
+                        if cb <= cut:
+                            break
+                        if D[b] > room or mf & MB[b] != bv:
+                            continue
+                        rc = pf + cb - S[b] * tf
+                        if rc > thr and (len(top) < TOP_PATHS or rc - sigma > top[0][0]):
+                            offer(rc - sigma, (fw, f, bw, b))
+        paths = []
+        seen = set()
+        for rc, _, where in sorted(top, reverse=True):
+            if len(where) == 3:
+                lab, i, a = where
+                key = (*lab.path(i), a) if isinstance(lab, _Forward) else (a, *lab.path(i))
+            else:
+                key = (*where[0].path(where[1]), *where[2].path(where[3]))
+            if key not in seen:
+                seen.add(key)
+                paths.append((key, rc))
+        return paths, n
+
+
+class _Forward:
+    """Forward labels from s (time, reduced profit, ng-memory), extended while ``t ≤ mid``.
+
+    ``done[v]``: the labels kept at v, by decreasing profit; ``ends``: (label, last arc, reduced
+    profit) of the paths reaching e.
+    """
+
+    def __init__(self, pricer: Pricer, alpha, sigma, banned, bound, deadline, width, mid) -> None:
+        heuristic = width > 0
+        net = pricer.net
         head, dt, slope, out = net.head, net.dt, net.slope, net.out
         to_end, limit, prune = net.bounds.to_end, net.bounds.limit, net.bounds.prune
         end, start = net.end, net.start
-        bit, ng = self.bit, self.ng
+        bit, ng = pricer.bit, pricer.ng
         # s -> j -> s is an elementary closed tour, but it traverses its pair twice (eq. 5)
-        no_return = start == end and self.pair_once
+        no_return = start == end and pricer.pair_once
         ub = bound.ub
         inv = bound.inv
         n_grid = len(ub) - 1
@@ -216,6 +324,8 @@ class Pricer:
             steps += 1
             if steps & 63 == 0 and time.perf_counter() > deadline:
                 raise OutOfTime
+            if t > mid:
+                continue
             rp, mem, v = P[i], M[i], V[i]
             first = no_return and v == start
             keep_v = bit[v]
@@ -241,7 +351,8 @@ class Pricer:
                 g = int(t2 * inv)
                 if rp2 + (ub[g] if g < n_grid else 0.0) <= thr:
                     continue
-                mem2 = (mem & ng[j]) | bj | keep_v        # the previous vertex too: no i -> j -> i
+                # the previous vertex too: no i -> j -> i; the heuristic keeps every vertex (elementary)
+                mem2 = (mem | bj) if heuristic else (mem & ng[j]) | bj | keep_v
                 dominated = False
                 settled = done[j]
                 for o in settled:                          # T[o] <= t <= t2
@@ -266,7 +377,7 @@ class Pricer:
                     continue
                 if kills:
                     keep = [o for o in keep if not dead[o]]
-                if heuristic and len(keep) + len(settled) >= HEURISTIC_WIDTH:
+                if heuristic and len(keep) + len(settled) >= width:
                     worst = min(keep + settled[-1:], key=profit_of)
                     if P[worst] >= rp2:
                         continue
@@ -287,15 +398,140 @@ class Pricer:
                 keep.append(n)
                 pending[j] = keep
                 heapq.heappush(heap, (t2, n))
-        paths = []
-        seen = set()
-        for i, a, rc in ends:
-            arcs = [a]
-            while ARC[i] >= 0:
-                arcs.append(ARC[i])
-                i = PAR[i]
-            key = tuple(reversed(arcs))
-            if key not in seen:
-                seen.add(key)
-                paths.append((key, rc))
-        return paths, len(T)
+        self.T, self.P, self.M, self.PAR, self.ARC = T, P, M, PAR, ARC
+        self.done, self.ends = done, ends
+
+    def path(self, i: int) -> tuple[int, ...]:
+        """Arcs from s to label ``i``."""
+        arcs = []
+        while self.ARC[i] >= 0:
+            arcs.append(self.ARC[i])
+            i = self.PAR[i]
+        return tuple(reversed(arcs))
+
+
+class _Backward:
+    """Backward labels from e, extended (against the arcs) while their duration is ``≤ mid``.
+
+    A label at v stands for a path v → e of duration ``D`` whose reduced profit, when it leaves v at
+    time ``t``, is ``C − S·t`` (every arc is worth ``α − β·z``, eq. 1). Departures lie in
+    ``[from_start[v], T − D]``, so L dominates L' at v when ``D ≤ D'``, its memory is a subset and
+    its value is at least as high at both ends of the range of L' (both are linear in ``t``). A
+    label is dropped when ``from_start[v] + D > T`` or when the prefix table of the
+    :class:`~.completion.CompletionBound` plus its best value cannot make it positive.
+    """
+
+    def __init__(self, pricer: Pricer, alpha, sigma, banned, bound, deadline, width, mid) -> None:
+        heuristic = width > 0
+        net = pricer.net
+        tail, dt, slope, inc = net.tail, net.dt, net.slope, pricer.inc
+        fs, limit, prune = net.bounds.from_start, net.bounds.limit, net.bounds.prune
+        end, start = net.end, net.start
+        bit, ng = pricer.bit, pricer.ng
+        joined = bound.joined
+        thr = sigma + RC_EPS
+        D, C, S, M, V, PAR, ARC = [0.0], [0.0], [0.0], [bit[end]], [end], [-1], [-1]
+        LO = [0.0]                                        # value at the earliest departure
+        dead = [False]
+        pending: dict[int, list[int]] = {v: [] for v in inc}
+        done: dict[int, list[int]] = {v: [] for v in inc}
+        pending[end].append(0)
+        lo_of = LO.__getitem__
+        heap = [(0.0, 0)]
+        ends = []
+        steps = 0
+        while heap:
+            d, i = heapq.heappop(heap)
+            if dead[i]:
+                continue
+            pending[V[i]].remove(i)
+            bisect.insort(done[V[i]], i, key=lambda o: -lo_of(o))
+            steps += 1
+            if steps & 63 == 0 and time.perf_counter() > deadline:
+                raise OutOfTime
+            if d > mid:
+                continue
+            c, s, mem, v = C[i], S[i], M[i], V[i]
+            keep_v = bit[v]
+            for a in inc[v]:
+                if a in banned:
+                    continue
+                u = tail[a]
+                da = dt[a]
+                d2 = d + da
+                s2 = s + slope[a]
+                c2 = c + alpha[a] - s2 * da
+                if u == start:
+                    if d2 <= limit and c2 > thr:
+                        ends.append((i, a, c2 - sigma))
+                    continue
+                lo = fs[u]
+                if lo + d2 > prune:
+                    continue
+                bu = bit[u]
+                if mem & bu:
+                    continue
+                hi = limit - d2
+                if c2 + joined(s2, lo, hi) <= thr:
+                    continue
+                v_lo = c2 - s2 * lo
+                v_hi = c2 - s2 * hi
+                mem2 = (mem | bu) if heuristic else (mem & ng[u]) | bu | keep_v
+                dominated = False
+                settled = done[u]
+                for o in settled:                          # D[o] <= d <= d2
+                    if LO[o] < v_lo:
+                        break
+                    if C[o] - S[o] * hi >= v_hi and (heuristic or M[o] & ~mem2 == 0):
+                        dominated = True
+                        break
+                if dominated:
+                    continue
+                keep = pending[u]
+                kills = None
+                for o in keep:
+                    if D[o] <= d2:
+                        if LO[o] >= v_lo and C[o] - S[o] * hi >= v_hi and (heuristic or M[o] & ~mem2 == 0):
+                            dominated = True
+                            break
+                    elif v_lo >= LO[o]:
+                        h_o = limit - D[o]
+                        if c2 - s2 * h_o >= C[o] - S[o] * h_o and (heuristic or mem2 & ~M[o] == 0):
+                            dead[o] = True
+                            kills = True
+                if dominated:
+                    continue
+                if kills:
+                    keep = [o for o in keep if not dead[o]]
+                if heuristic and len(keep) + len(settled) >= width:
+                    worst = min(keep + settled[-1:], key=lo_of)
+                    if LO[worst] >= v_lo:
+                        continue
+                    if settled and worst == settled[-1]:
+                        settled.pop()
+                    else:
+                        dead[worst] = True
+                        keep.remove(worst)
+                n = len(D)
+                D.append(d2)
+                C.append(c2)
+                S.append(s2)
+                M.append(mem2)
+                V.append(u)
+                PAR.append(i)
+                ARC.append(a)
+                LO.append(v_lo)
+                dead.append(False)
+                keep.append(n)
+                pending[u] = keep
+                heapq.heappush(heap, (d2, n))
+        self.D, self.C, self.S, self.M, self.PAR, self.ARC = D, C, S, M, PAR, ARC
+        self.done, self.ends = done, ends
+
+    def path(self, i: int) -> tuple[int, ...]:
+        """Arcs from label ``i`` to e."""
+        arcs = []
+        while self.ARC[i] >= 0:
+            arcs.append(self.ARC[i])
+            i = self.PAR[i]
+        return tuple(arcs)

@@ -26,7 +26,7 @@ import numpy as np
 from taopdp.backends.bnp.completion import CompletionBound
 from taopdp.backends.bnp.master import INF, BranchRow, Column, Master
 from taopdp.backends.bnp.network import PricingNetwork
-from taopdp.backends.bnp.pricing import RC_EPS, OutOfTime, Pricer
+from taopdp.backends.bnp.pricing import HEURISTIC_WIDTHS, RC_EPS, OutOfTime, Pricer
 
 if TYPE_CHECKING:
     from taopdp.backends.problem import ProblemData
@@ -300,7 +300,7 @@ class BranchAndPrice:
             ok, obj, x, y = master.solve_lp()
             if not ok:
                 return -math.inf, None, master
-            new, lagrange = self._price(master, y, rows, banned)
+            new, lagrange = self._price(master, obj, y, rows, banned)
             bound = min(bound, self._round(obj + lagrange + RC_EPS * m_total))
             self._current = min(self._current, bound)
             if not new:
@@ -332,31 +332,51 @@ class BranchAndPrice:
                 out[r.cls].update(a for a, k in enumerate(net.edge) if k == r.key)
         return [frozenset(s) for s in out]
 
-    def _price(self, master: Master, y: list[float], rows: list[BranchRow],
+    def _price(self, master: Master, obj: float, y: list[float], rows: list[BranchRow],
                banned: list[frozenset[int]]) -> tuple[list[Column], float]:
-        """New columns, and Σ_g m_g max(0, bound on the reduced profit of g's routes)."""
+        """New columns, and Σ_g m_g max(0, bound on the reduced profit of g's routes).
+
+        When the time runs out during the pricing, the Lagrangian bound at these duals still
+        follows from what each class's pricing has proven so far (its completion bound at
+        least), and becomes the current bound before :class:`OutOfTime` goes on.
+        """
         yext = np.append(np.asarray(y), 0.0)
         sigma, _, _, rho = master.duals(y)
         new: list[Column] = []
-        lagrange = 0.0
-        for g, c in enumerate(self.classes):
-            net = c.net
-            alpha = np.asarray(net.value) - yext[c.pair_pos] - yext[c.vertex_pos]
-            for r, d in zip(rows, rho, strict=True):
-                if r.cls == g and d != 0.0:
-                    alpha -= d * self._row_arcs(net, r)
-            alpha = alpha.tolist()
-            found = c.pricer.price(alpha, sigma[g], banned[g], self.deadline, heuristic=True)
-            self.labels += found.labels
-            if not found.columns:
-                found = c.pricer.price(alpha, sigma[g], banned[g], self.deadline, heuristic=False)
-                self.labels += found.labels
-            lagrange += self.counts[g] * max(0.0, found.best)
-            for arcs, _ in found.columns:
-                col = self._add_column(g, arcs)
-                if col is not None:
-                    new.append(col)
+        alphas = [self._alpha(g, yext, rows, rho) for g in range(len(self.classes))]
+        for c in self.classes:
+            c.pricer.proven = math.inf
+        try:
+            for g, c in enumerate(self.classes):
+                for width in (*HEURISTIC_WIDTHS, None):        # heuristic pricing first, exact last
+                    found = c.pricer.price(alphas[g], sigma[g], banned[g], self.deadline, width)
+                    self.labels += found.labels
+                    if found.columns:
+                        break
+                for arcs, _ in found.columns:
+                    col = self._add_column(g, arcs)
+                    if col is not None:
+                        new.append(col)
+        except OutOfTime:
+            rest = 0.0
+            for g, c in enumerate(self.classes):
+                b = c.pricer.proven
+                if b == math.inf:
+                    b = c.pricer.completion(alphas[g], banned[g]).at(0.0) - sigma[g]
+                rest += self.counts[g] * max(0.0, b)
+            self._current = min(self._current, self._round(obj + rest + RC_EPS * sum(self.counts)))
+            raise
+        lagrange = sum(m * max(0.0, c.pricer.proven) for c, m in zip(self.classes, self.counts, strict=True))
         return new, lagrange
+
+    def _alpha(self, g: int, yext: np.ndarray, rows: list[BranchRow], rho: list[float]) -> list[float]:
+        """Reduced arc values of class ``g``: the terms' value minus the duals of its rows."""
+        c = self.classes[g]
+        alpha = np.asarray(c.net.value) - yext[c.pair_pos] - yext[c.vertex_pos]
+        for r, d in zip(rows, rho, strict=True):
+            if r.cls == g and d != 0.0:
+                alpha -= d * self._row_arcs(c.net, r)
+        return alpha.tolist()
 
     @staticmethod
     def _row_arcs(net: PricingNetwork, r: BranchRow) -> np.ndarray:
