@@ -2,14 +2,15 @@
 
 Two tables, one JSON line per run (and a summary on stderr)::
 
-    .venv/bin/python benchmarks/bench_bnp.py cities --limit 60          # Sioux, Anaheim, Berlin, Chicago
+    .venv/bin/python benchmarks/bench_bnp.py cities --limit 60 [--cases berlin-2 ...]
     .venv/bin/python benchmarks/bench_bnp.py chao --limit 60 [--only p1 p2] [--budgets abc] > chao.jsonl
+    .venv/bin/python benchmarks/bench_bnp.py chao --limit 60 --names p4.2.k p7.4.t > chao.jsonl
 
-``cities``: taop-dp (and taop on Sioux Falls) with the shipped 2-UAV instances: objective,
-bound, gap, root bound, columns, nodes, wall time. ``chao``: the Chao, Golden & Wasil (1996) TOP
-instances: proven optimal within the limit (or proven infeasible: no route fits the budget, which
-the published tables list as 0), equal to the best-known value, time. Every plan is
-checked by the verifier.
+``cities``: taop-dp (and taop on Sioux Falls) on the city networks with 2 UAVs and with fleets
+(:data:`CASES`): objective, bound, gap, root bound, columns, nodes, wall time. ``chao``: the Chao,
+Golden & Wasil (1996) TOP instances: proven optimal within the limit (or proven infeasible: no
+route fits the budget, which the published tables list as 0), equal to the best-known value,
+time. Every plan is checked by the verifier.
 """
 
 from __future__ import annotations
@@ -19,12 +20,40 @@ import csv
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAO = ROOT / "data" / "benchmarks" / "top_chao1996"
-CITIES = [("sioux", "taop-dp"), ("sioux", "taop"), ("anaheim", "taop-dp"), ("berlin-friedrichshain", "taop-dp"),
-          ("chicago-sketch", "taop-dp")]
+#: case -> (shipped instance, formulation, UAVs kept; None: all)
+CASES = {
+    "sioux-2": ("sioux", "taop-dp", 2), "sioux-taop": ("sioux", "taop", 2), "sioux-3": ("sioux", "taop-dp", 3),
+    "sioux-4": ("sioux", "taop-dp", 4), "anaheim-2": ("anaheim", "taop-dp", 2),
+    "anaheim-4": ("anaheim-fleet10", "taop-dp", 4), "berlin-2": ("berlin-friedrichshain", "taop-dp", 2),
+    "berlin-4": ("berlin-friedrichshain", "taop-dp", 4), "chicago-2": ("chicago-sketch", "taop-dp", 2),
+    "chicago-10": ("chicago-sketch-fleet10", "taop-dp", None),
+}
+
+
+def fleet(name: str, m: int | None):
+    """The shipped instance with its first ``m`` UAVs; Sioux Falls and Berlin-Friedrichshain get
+    ``uav3`` a -> b and ``uav4`` b -> a beyond their two: on Sioux Falls a, b = 6, 24 (the other
+    stops of ``instances/sioux-gv.json``), on Berlin the two vertices farthest apart by flight time."""
+    from taopdp.backends.problem import shortest_times
+    from taopdp.instance import UAV, load_instance
+
+    inst = load_instance(ROOT / "instances" / f"{name}.json")
+    if m is None or m <= len(inst.uavs):
+        return inst if m is None else replace(inst, uavs=inst.uavs[:m], name=f"{inst.name}-{m}")
+    u1 = inst.uavs[0]
+    if name == "sioux":
+        a, b = 6, 24
+    else:
+        far = ((t, v, w) for v in sorted(inst.network.node_ids)
+               for w, t in shortest_times(inst.network, u1.speed, v).items())
+        _, a, b = max(far, key=lambda x: (x[0], -x[1], -x[2]))
+    extra = (UAV("uav3", a, b, u1.speed, u1.budget), UAV("uav4", b, a, u1.speed, u1.budget))
+    return replace(inst, name=f"{inst.name}-{m}", uavs=inst.uavs + extra[:m - len(inst.uavs)])
 
 
 def run(inst, formulation: str, limit: float) -> dict:
@@ -43,21 +72,20 @@ def run(inst, formulation: str, limit: float) -> dict:
             "verified": ok, **res.info}
 
 
-def cities(limit: float) -> None:
-    from taopdp.instance import load_instance
+def cities(limit: float, cases: list[str]) -> None:
+    for case in cases or CASES:
+        name, formulation, m = CASES[case]
+        row = run(fleet(name, m), formulation, limit)
+        print(json.dumps({"case": case, "uavs": m, **row}), flush=True)
 
-    for name, formulation in CITIES:
-        row = run(load_instance(ROOT / "instances" / f"{name}.json"), formulation, limit)
-        print(json.dumps(row), flush=True)
 
-
-def chao(limit: float, only: list[str], budgets: str) -> None:
+def chao(limit: float, only: list[str], budgets: str, explicit: list[str]) -> None:
     from taopdp.importers import instance_from_chao
 
     with open(CHAO / "known_values.csv") as fh:
         known = {r["instance"]: (float(r["best_known"]), r["is_optimal"]) for r in csv.DictReader(fh)}
-    names = sorted(n for n in known if (not only or any(n.startswith(p + ".") for p in only))
-                   and (not budgets or n.rsplit(".", 1)[1] in budgets))
+    names = explicit or sorted(n for n in known if (not only or any(n.startswith(p + ".") for p in only))
+                               and (not budgets or n.rsplit(".", 1)[1] in budgets))
     proven = at_best = 0
     times = []
     for name in names:
@@ -81,11 +109,13 @@ def main() -> None:
     ap.add_argument("--limit", type=float, default=60.0, help="time limit per instance (s)")
     ap.add_argument("--only", nargs="*", default=[], help="Chao families, e.g. p1 p2 (or p4.2)")
     ap.add_argument("--budgets", default="", help="Chao budget letters to keep, e.g. abcde (default: all)")
+    ap.add_argument("--names", nargs="*", default=[], help="Chao instances by name (overrides --only/--budgets)")
+    ap.add_argument("--cases", nargs="*", default=[], choices=list(CASES), help="city cases (default: all)")
     args = ap.parse_args()
     if args.table == "cities":
-        cities(args.limit)
+        cities(args.limit, args.cases)
     else:
-        chao(args.limit, args.only, args.budgets)
+        chao(args.limit, args.only, args.budgets, args.names)
 
 
 if __name__ == "__main__":
