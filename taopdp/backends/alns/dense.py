@@ -148,32 +148,36 @@ class DenseEngine:
     def fill(self, gen: np.random.Generator | None, noise: float, power: float = 1.0,
              allowed: np.ndarray | None = None) -> bool:
         """Best-ratio insertions (prize^power / extra length, noisy with ``gen``) of the free
-        candidates (and ``allowed``) while one fits; whether any was made."""
+        candidates (and ``allowed``) while one fits; whether any was made.
+
+        Each route's best insertion is kept between steps and recomputed only for the route that
+        changed and for the routes whose best candidate was just taken."""
         made = False
-        free = self.free if allowed is None else self.free & allowed
+        free = self.free.copy() if allowed is None else self.free & allowed
         cp = self.cprize ** power
-        while free.any():
-            best, where = -1.0, None
-            for k in range(len(self.routes)):
-                d = self._delta(k)
-                slack = self.budget[k] - self.length[k]
-                ok = (d <= slack) & free
-                if not ok.any():
-                    continue
-                ratio = np.where(ok, cp / np.maximum(d, self.tiny), -1.0)
-                if gen is not None and noise:
-                    ratio = ratio * (1.0 + noise * gen.random(ratio.shape))
-                j = int(np.argmax(ratio))
-                if ratio.flat[j] > best:
-                    best, where = float(ratio.flat[j]), (k, j)
-            if where is None:
+        C = len(self.cand)
+
+        def best_of(k: int) -> tuple[float, int]:
+            d = self._delta(k)
+            ok = (d <= self.budget[k] - self.length[k]) & free
+            if not ok.any():
+                return -1.0, -1
+            ratio = np.where(ok, cp / np.maximum(d, self.tiny), -1.0)
+            if gen is not None and noise:
+                ratio = ratio * (1.0 + noise * gen.random(ratio.shape))
+            j = int(np.argmax(ratio))
+            return float(ratio.flat[j]), j
+
+        tops = [best_of(k) for k in range(len(self.routes))]
+        while True:
+            k = max(range(len(tops)), key=lambda x: tops[x][0], default=-1)
+            if k < 0 or tops[k][0] <= -1.0:
                 return made
-            k, j = where
-            i, c = divmod(j, len(self.cand))
+            i, c = divmod(tops[k][1], C)
             self.insert(k, i, int(self.cand[c]))
             free[c] = False
             made = True
-        return made
+            tops = [best_of(x) if x == k or tops[x][1] % C == c else tops[x] for x in range(len(tops))]
 
     def two_opt(self, k: int) -> bool:
         """Best segment reversals of route ``k`` while one shortens it; whether any did."""
@@ -228,16 +232,14 @@ class DenseEngine:
             ar = np.arange(m)
             big[ar, ar, :] = INF                       # the positions next to the removed vertex
             big[ar, ar + 1, :] = INF
-            at = big.argmin(axis=1)                                               # (m, C')
-            dmin = np.take_along_axis(big, at[:, None, :], axis=1)[:, 0, :]
-            g = np.where(dmin <= room[:, None], fp[cols][None, :] - pv[:, None], -INF)
+            g = np.where(big.min(axis=1) <= room[:, None], fp[cols][None, :] - pv[:, None], -INF)
         j = int(np.argmax(g))
         if not g.flat[j] > 0:
             self.settled[k][1] = True
             return False
         ii, cc = divmod(j, len(cols))
         c = int(cols[cc])
-        out, pos = r[ii + 1], int(at[ii, cc])
+        out, pos = r[ii + 1], int(np.argmin(big[ii, :, cc]))
         new = r[:pos + 1] + [int(self.cand[c])] + r[pos + 1:]
         if self.route_length([v for v in new if v != out]) > self.budget[k]:
             self.settled[k][1] = True
