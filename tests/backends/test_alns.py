@@ -215,8 +215,8 @@ def test_dense_engine_keeps_every_rule(op):
 
 
 def test_dense_local_search_moves():
-    """2-opt, replacement, relocation and 2-opt* each keep the rules and never lengthen
-    (2-opt, relocation, 2-opt*) or lose prize (replacement)."""
+    """2-opt / or-opt, replacement, relocation and 2-opt* each keep the rules and never
+    lengthen (2-opt / or-opt, relocation, 2-opt*) or lose prize (replacement)."""
     inst, search, engine = _engine(CHAO / "p4.3.e.txt")
     engine.fill(np.random.default_rng(0), 1.0)
     for k in range(len(engine.routes)):

@@ -15,10 +15,12 @@ et al. 2009's insert/shake ILS):
 - destroy (:data:`DESTROY`, roulette wheel): random vertices, a block of consecutive vertices of
   one route, the vertices nearest a random vertex, the worst prize per saved length, or a whole
   route;
-- 2-opt on the touched routes (shorter routes leave room), then noisy best-ratio insertion
-  (prize / extra length, the ratio scaled by a random factor), then local search: 2-opt,
+- 2-opt / or-opt on the touched routes (shorter routes leave room), then noisy best-ratio
+  insertion (prize^power / extra length, the ratio scaled by a random factor; optionally the
+  vertices just removed wait), then local search until none applies: 2-opt and or-opt,
   replacement of a visited vertex by an unvisited one of higher prize anywhere in the same route,
-  and insertion again, until none applies;
+  relocation of a vertex to another route and 2-opt* between routes (both shorten the routes
+  together), and insertion again;
 - simulated-annealing acceptance (:class:`~.adaptive.Annealing`); every route built goes into the
   pool (:class:`~.pool.RoutePool`), whose set-packing MIP recombines them now and then.
 """
@@ -180,36 +182,68 @@ class DenseEngine:
             tops = [best_of(x) if x == k or tops[x][1] % C == c else tops[x] for x in range(len(tops))]
 
     def two_opt(self, k: int) -> bool:
-        """Best segment reversals of route ``k`` while one shortens it; whether any did."""
-        D = self.D
-        changed = False
+        """Shorten route ``k`` by the best segment reversal (2-opt) or, when none shortens it,
+        the best move of one vertex to another position (or-opt), until neither does; whether
+        any did."""
         if self.settled[k][0]:
             return False
-        while True:
-            r = self.routes[k]
-            n = len(r)
-            if n < 5:
-                self.settled[k][0] = True
-                return changed
-            ra = np.asarray(r)
-            fwd = D[ra[:-1], ra[1:]]
-            back = np.concatenate(([0.0], np.cumsum(D[ra[1:], ra[:-1]])))
-            cum = np.concatenate(([0.0], np.cumsum(fwd)))
-            p = np.arange(n - 3)[:, None]
-            q = np.arange(3, n)[None, :]
-            valid = q >= p + 3
-            qc = np.maximum(q, p + 3).clip(max=n - 1)
-            new = D[ra[p], ra[qc - 1]] + (back[qc - 1] - back[p + 1]) + D[ra[p + 1], ra[qc]]
-            dl = np.where(valid, new - (cum[qc] - cum[p]), INF)
-            j = int(np.argmin(dl))
-            if not dl.flat[j] < -1e-9 * (1.0 + self.length[k]):
-                self.settled[k][0] = True
-                return changed
-            pi, qi = divmod(j, dl.shape[1])
-            qi += 3
-            self.routes[k] = r[:pi + 1] + r[qi - 1:pi:-1] + r[qi:]
-            self._changed(k)
+        changed = False
+        while self._reverse(k) or self._or_opt(k):
             changed = True
+        self.settled[k][0] = True
+        return changed
+
+    def _gain_bar(self, k: int) -> float:
+        return 1e-9 * (1.0 + self.length[k])
+
+    def _reverse(self, k: int) -> bool:
+        r = self.routes[k]
+        n = len(r)
+        if n < 5:
+            return False
+        D = self.D
+        ra = np.asarray(r)
+        back = np.concatenate(([0.0], np.cumsum(D[ra[1:], ra[:-1]])))
+        cum = np.concatenate(([0.0], np.cumsum(D[ra[:-1], ra[1:]])))
+        p = np.arange(n - 3)[:, None]
+        q = np.arange(3, n)[None, :]
+        valid = q >= p + 3
+        qc = np.maximum(q, p + 3).clip(max=n - 1)
+        new = D[ra[p], ra[qc - 1]] + (back[qc - 1] - back[p + 1]) + D[ra[p + 1], ra[qc]]
+        dl = np.where(valid, new - (cum[qc] - cum[p]), INF)
+        j = int(np.argmin(dl))
+        if not dl.flat[j] < -self._gain_bar(k):
+            return False
+        pi, qi = divmod(j, dl.shape[1])
+        qi += 3
+        self.routes[k] = r[:pi + 1] + r[qi - 1:pi:-1] + r[qi:]
+        self._changed(k)
+        return True
+
+    def _or_opt(self, k: int) -> bool:
+        r = self.routes[k]
+        n = len(r)
+        if n < 4:
+            return False
+        D = self.D
+        ra = np.asarray(r)
+        save = D[ra[:-2], ra[1:-1]] + D[ra[1:-1], ra[2:]] - D[ra[:-2], ra[2:]]     # per interior
+        m = n - 2
+        d = self._delta(k)[:, [self.pos[v] for v in r[1:-1]]].copy()               # (n - 1, m)
+        ar = np.arange(m)
+        d[ar, ar] = INF                                 # the positions next to the vertex itself
+        d[ar + 1, ar] = INF
+        gain = save - d.min(axis=0)
+        i = int(np.argmax(gain))
+        if not gain[i] > self._gain_bar(k):
+            return False
+        pos = int(np.argmin(d[:, i]))
+        v = r[i + 1]
+        new = r[:pos + 1] + [v] + r[pos + 1:]
+        del new[i + 1 if pos > i else i + 2]
+        self.routes[k] = new
+        self._changed(k)
+        return True
 
     def replace(self, k: int) -> bool:
         """Best exchange of a visited vertex of route ``k`` for an unvisited one of higher prize
