@@ -217,9 +217,10 @@ def run_cmd(
     observations: tuple[ExternalObservation, ...] = ()
     fixed = [s for s in fixed_sensors.split(",") if s.strip()]
     source = resolve(instance)
+    instance_file = str(source)
     if is_scenario_file(source):
         sc = load_scenario(source)
-        inst = sc.instance
+        inst, instance_file = sc.instance, sc.instance_path
         events, observations = sc.events, sc.observations
         fixed = list(sc.fixed_sensors) + [f for f in fixed if f not in sc.fixed_sensors]
         flights = flights if flights is not None else sc.flights
@@ -238,22 +239,18 @@ def run_cmd(
         if dataset is not None:
             raise MonitoringCliError("--live reads the traffic from SUMO: no --dataset (the historical averages "
                                      "for --coverage come from --history FILE.npz)")
-        if events:
-            raise MonitoringCliError(
-                f"{source}: scenario events script the rendezvous of a timetable GV; in a live run the "
-                "rendezvous follows the bus in SUMO: use --predictor live, with --bus-delay for a late bus")
         if observations or fixed or decay is not None:
             raise MonitoringCliError("--live: scenario observations, fixed sensors and --decay are not "
                                      "supported yet (run them against a recorded --dataset)")
         if fresh:
             paths["checkpoint"].unlink(missing_ok=True)
-        live_command(instance, paths["json"], policy=policy, flights=flights, start=start,
+        live_command(instance_file, paths["json"], policy=policy, flights=flights, start=start,
                      coverage=_parse_coverage(coverage), seed=seed, backend=backend,
                      policy_params={"curve": curve} if policy == "ours" else {},
                      options=SolveOptions(seed=seed, threads=threads, time_limit=time_limit),
                      predictor=predictor, sim=sim, bus_delay=bus_delay, history=history,
                      checkpoint=paths["checkpoint"],
-                     plots=plots, echo=typer.echo)
+                     plots=plots, echo=typer.echo, events=events)
         return
     if dataset is None:
         raise MonitoringCliError("--dataset is required (a ground-truth .npz or synthetic), unless --live")

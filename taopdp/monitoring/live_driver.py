@@ -52,7 +52,7 @@ from taopdp.monitoring.estimation import fingerprint, instance_flow, load_datase
 from taopdp.monitoring.flight import fly
 from taopdp.monitoring.policies import get_policy
 from taopdp.monitoring.records import FlightRecord, RunResult
-from taopdp.monitoring.rendezvous import PredictorError, RendezvousPredictor, get_predictor
+from taopdp.monitoring.rendezvous import PredictorError, RendezvousPredictor, Target, get_predictor
 from taopdp.monitoring.rerouting import RendezvousChange
 from taopdp.monitoring.setup import RunSetup
 from taopdp.monitoring.state import MonitoringState
@@ -122,6 +122,7 @@ def run_live(
     reserve: float = 120.0,
     delays: Sequence[BusDelay] = (),
     history: GroundTruth | None = None,
+    events: Sequence[RendezvousChange] = (),
     workdir: str | Path = "live.work",
     policy_params: dict[str, Any] | None = None,
     options: SolveOptions | None = None,
@@ -153,6 +154,10 @@ def run_live(
         Forced bus delays (``BusDelay.begin`` in run time, s).
     history
         Recorded dataset whose mean flows are Step 0's historical averages (needed for coverage > 0).
+    events
+        Scripted rendezvous changes (a scenario's events), as in
+        :func:`~taopdp.monitoring.driver.run_policy`; only with ghost buses (``buses=False``): they
+        move a GV that keeps a script, while a bus in SUMO is where the traffic takes it.
     workdir
         SUMO work directory (network, route-mix cache, states).
     """
@@ -162,6 +167,9 @@ def run_live(
     pred = get_predictor(predictor, **(predictor_params or {}))
     if pred.needs_bus and not buses:
         raise PredictorError(f"predictor {pred.name!r} needs buses in the simulation; drop ghost buses")
+    if events and buses:
+        raise RunError("scripted rendezvous events move a timetable GV; with buses in SUMO the rendezvous follows "
+                       "the bus (predictor live, forced delays for a late bus); replay the script with ghost buses")
     if coverage > 0 and history is None:
         raise RunError("a live run with coverage > 0 needs a recorded dataset for the historical averages "
                        "(history=; CLI --history FILE.npz, e.g. instances/groundtruth/sioux-daily-24h.npz)")
@@ -188,7 +196,8 @@ def run_live(
     gt = GroundTruth(edge_ids, INTERVAL, t0, zeros.copy(), zeros.copy(), np.full_like(zeros, np.nan),
                      {"live": sim, "instance": inst.name})
     setup = LiveSetup(inst, gt, pol, get_backend(backend) if isinstance(backend, str) else backend, flights=flights,
-                      start=0.0, coverage=coverage, seed=seed, options=options, history_source=history)
+                      start=0.0, coverage=coverage, seed=seed, options=options, events=tuple(events),
+                      history_source=history)
     truth = setup.truth
     cfg = RunConfig(instance=str(instance), hours=(warmup + start + flights * period - warmup) / 3600.0,
                     demand=demand, seed=sim_seed, scale=scale, warmup_hours=warmup_hours,
@@ -233,6 +242,7 @@ def run_live(
                 session.set_meeting(u, tg.route_index, t0 + leg_end)
         tasks = tuple(UavTask(u.id, positions[u.id], targets[u.id].vertex, u.budget, h * period) for u in inst.uavs)
         seg_start, segment = h * period, 0
+        pending, pinned = setup.events_in_leg(h), set()
         while True:
             idx = len(records)
             weights = _driver._weights(setup, state, seg_start, idx)
@@ -241,22 +251,35 @@ def run_live(
             solver_time += float(stats.get("wall_time") or 0.0)
             # step the simulation in lockstep, asking the predictor every check_period seconds
             t, changed, new = seg_start, [], {}
-            while t < leg_end - 1e-9:
+            until = pending[0].time if pending else leg_end  # a scripted event ends the flight there
+            while t < until - 1e-9:
                 nxt = (math.floor(t / check_period + 1e-9) + 1) * check_period
-                t = leg_end if pred.name == "timetable" else min(leg_end, nxt)
+                t = until if pred.name == "timetable" else min(until, nxt)
                 session.step_to(t0 + t)
-                if t >= leg_end - 1e-9:
+                if t >= until - 1e-9:
                     break
                 new = {u: pred.predict(line_of[u], h, t0 + t, targets[u], snap(u)) for u in targets}
-                changed = [u for u in targets if new[u] != targets[u]]
+                changed = [u for u in targets if new[u] != targets[u] and u not in pinned]
                 if changed:
                     break
+            scripted = pending.pop(0) if not changed and pending else None
+            if scripted is not None:
+                changed, new = [scripted.uav], {scripted.uav: Target(scripted.vertex, -1)}
             change = RendezvousChange(float(t), changed[0], new[changed[0]].vertex) if changed else None
             flown = fly(inst_h, tasks, plan, change)
             _fill(truth, session)
             state.observe(flown.observations)
             event = None
-            if change is not None:
+            if scripted is not None:  # as the recorded run: the GV keeps the script, no reach check
+                assert change is not None  # the scripted event is the change
+                event = change.to_dict()
+                log["changes"].append({"time": float(t), "leg": h, "flight": idx, "uav": scripted.uav,
+                                       "previous": targets[scripted.uav].vertex, "predicted": scripted.vertex,
+                                       "timetable": line_of[scripted.uav].stop_of_leg(h).vertex, "scripted": True,
+                                       "applied": True})
+                targets[scripted.uav] = new[scripted.uav]
+                pinned.add(scripted.uav)
+            elif change is not None:
                 event = change.to_dict()
                 event["changes"] = []
                 for u in changed:
@@ -286,6 +309,10 @@ def run_live(
             assert event is not None  # set above whenever change is not None
             # rerouting (paper: the flown part is a flight; every UAV re-plans with the remaining budget)
             new_tasks = list(tasks_after_change(setup, tasks, flown.restarts, change, h))
+            if scripted is not None:
+                tasks = tuple(new_tasks)
+                seg_start, segment = float(t), segment + 1
+                continue
             for k, x in enumerate(new_tasks):
                 if x.id in changed and x.id != change.uav:
                     new_tasks[k] = replace(x, end=new[x.id].vertex)
@@ -377,7 +404,7 @@ def _meetings(legs: list[dict], line_of, session: LiveSession, t0: float, reserv
                 actual = line.heads[max(reached)] if reached else line.start_vertex
             else:
                 arr = dep = t_end
-                actual = line.stop_of_leg(h).vertex
+                actual = tg["vertex"]
             uav_arr = leg["uav_arrival"][u]
             uav_end = leg["uav_ends"][u]
             wait = None if arr is None else max(0.0, arr - uav_arr)
@@ -480,10 +507,11 @@ def parse_delays(text: str) -> list[BusDelay]:
 def live_command(instance: str, output: Path, *, policy: str, flights: int, start: float, coverage: float,
                  seed: int, backend: str, policy_params: dict, options: SolveOptions, predictor: str, sim: str,
                  bus_delay: str, history: str | None, checkpoint: Path, plots: bool,
-                 echo: Callable[[str], None]) -> LiveRunResult:
+                 echo: Callable[[str], None], events: Sequence[RendezvousChange] = ()) -> LiveRunResult:
     """``taopdp run --live``: run :func:`run_live` and write the run outputs (the run JSON has ``live``:
     the rendezvous changes, meetings and misses). ``history`` is a recorded dataset whose mean flows
-    are the historical averages (needed for ``coverage`` > 0)."""
+    are the historical averages (needed for ``coverage`` > 0); ``events`` a scenario's scripted
+    rendezvous changes (ghost buses only)."""
     from taopdp.monitoring.outputs import write_outputs
 
     inst = load_instance(instance)
@@ -496,6 +524,10 @@ def live_command(instance: str, output: Path, *, policy: str, flights: int, star
     except TaopdpError as exc:
         raise LiveCliError(f"--history: {exc}") from None
     kw = parse_sim(sim)
+    if events and kw.get("buses", True):
+        raise LiveCliError("--live: the scenario's events script the rendezvous of a timetable GV; with buses in "
+                           "SUMO the rendezvous follows the bus: use --predictor live (and --bus-delay for a late "
+                           "bus), or add 'ghost' to --sim to replay the script on GVs that keep it")
     delays = parse_delays(bus_delay)
     ids = {u.id for u in inst.uavs}
     for d in delays:
@@ -504,7 +536,7 @@ def live_command(instance: str, output: Path, *, policy: str, flights: int, star
     kw.setdefault("workdir", str(output.with_suffix("")) + ".live.work")
     res = run_live(instance, policy, flights=flights, start=start, coverage=coverage, seed=seed, backend=backend,
                    predictor=predictor, delays=delays, policy_params=policy_params, options=options,
-                   history=hist, checkpoint=checkpoint, **kw)
+                   history=hist, events=events, checkpoint=checkpoint, **kw)
     written = write_outputs(res, output)
     if plots:
         from taopdp.monitoring.plots import plot_mae, plot_routes

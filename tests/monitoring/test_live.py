@@ -19,6 +19,7 @@ import pytest
 from taopdp.instance import load_instance
 from taopdp.monitoring.driver import run_policy
 from taopdp.monitoring.rendezvous import LivePredictor, PredictorError, Target, TimetablePredictor, get_predictor
+from taopdp.monitoring.rerouting import RendezvousChange
 from taopdp.simulation.buses import bus_lines
 from taopdp.simulation.dataset import load_ground_truth
 from taopdp.simulation.live import PARKING, BusSnapshot, LiveSession
@@ -116,6 +117,7 @@ def test_gv_stops_are_off_the_lane(line):
 LIVE_SCRIPT = textwrap.dedent("""
     import json, sys
     from taopdp.monitoring.live_driver import run_live
+    from taopdp.monitoring.rerouting import RendezvousChange
     from taopdp.simulation.live import BusDelay
     mode, inst, work, out = sys.argv[1:5]
     sim = dict(sim_seed=5, scale=0.02, warmup_hours=0.0, dua_iterations=0)
@@ -123,6 +125,9 @@ LIVE_SCRIPT = textwrap.dedent("""
     if mode == "ghost":
         r = run_live(inst, "ours", flights=2, buses=False, predictor="timetable", workdir=work, **sim)
         res["truth"] = r.truth.tolist()
+    elif mode == "ghost-events":
+        r = run_live(inst, "ours", flights=2, buses=False, predictor="timetable", workdir=work,
+                     events=[RendezvousChange(1200.0, "uav1", 21)], **sim)
     else:
         kw = dict(flights=2, buses=True, workdir=work, delays=[BusDelay("uav1", 300.0, 1300.0)], **sim)
         ck = work + "/run.checkpoint.jsonl"
@@ -178,6 +183,19 @@ def test_ghost_buses_give_the_recorded_run(tmp_path):
             assert a[k] == b[k], k
     assert live["run"]["mae_interval"] == ref["mae_interval"]
     assert live["run"]["live"]["changes"] == [] and live["run"]["live"]["missed"] == []
+    # a scripted rendezvous change (the paper's rerouting scenario) with ghost buses: as the recorded run
+    ev = _live("ghost-events", tmp_path, work="work-events")
+    rec = run_policy(inst, gt, "ours", flights=2, start=0.0, coverage=0.0, seed=0, backend="enum",
+                     events=[RendezvousChange(1200.0, "uav1", 21)])
+    ref = rec.comparable()
+    assert ev["mae"] == rec.mae and len(ev["run"]["flights"]) == len(ref["flights"]) == 3
+    for a, b in zip(ev["run"]["flights"], ref["flights"], strict=True):
+        for k in ("uavs", "weights", "plan", "flown", "observed_edges", "objective", "mae", "event", "end_time"):
+            assert a[k] == b[k], k
+    (ch,) = ev["run"]["live"]["changes"]
+    assert ch["scripted"] and ch["predicted"] == 21 and ch["time"] == 1200.0
+    meet = next(m for m in ev["run"]["live"]["meetings"] if m["leg"] == 0 and m["uav"] == "uav1")
+    assert meet["vertex"] == meet["actual_bus_vertex_at_end"] == 21 and not meet["missed"]
 
 
 @pytest.mark.slow
@@ -233,7 +251,7 @@ def test_live_cli_bad_input(tmp_path, args, message, source=SIOUX_GV):
 
 
 def test_live_cli_refuses_scripted_rendezvous_events(tmp_path):
-    """A scenario's events move a timetable GV; a live run's rendezvous follows the bus: refused, and
-    the message says what to use instead."""
-    test_live_cli_bad_input(tmp_path, ["--live"], "use --predictor live, with --bus-delay",
+    """A scenario's events move a timetable GV; with buses in SUMO the rendezvous follows the bus:
+    refused (ghost buses replay the script), and the message says what to use instead."""
+    test_live_cli_bad_input(tmp_path, ["--live"], "or add 'ghost' to --sim to replay the script",
                             source=ROOT / "instances" / "scenarios" / "paper-rerouting.json")
