@@ -75,6 +75,7 @@ def test_same_seed_same_plan(name):
     assert a.termination is b.termination is TerminationCondition.COMPLETED
     assert a.plan == b.plan
     assert a.objective == b.objective
+    assert (a.info["pool_mips"] > 0) is (name == "taop-dp")   # otop-rv: no pool (coupled routes)
 
 
 @pytest.mark.parametrize("name", sorted(SIOUX_OPTIMA))
