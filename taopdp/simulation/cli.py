@@ -64,6 +64,8 @@ def run_cmd(
     trips: str | None = typer.Option(None, "--od-file", help="TNTP OD matrix (default: Sioux Falls)."),
     profile: str | None = typer.Option(None, "--profile-file", help="Daily profile CSV (hour,factor)."),
     workdir: str | None = typer.Option(None, "--workdir", help="Work directory (default OUTPUT.work)."),
+    signal_control: str = typer.Option("static", "--signal-control", help="static (fixed-time plans) | "
+                                       "actuated (the same plans, each green 5 s to twice its duration)."),
     fail_on_jam: bool = typer.Option(False, "--fail-on-jam", help="Exit with an error if the network jams."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
 ) -> None:
@@ -83,7 +85,7 @@ def run_cmd(
                     scale=scale, warmup_hours=warmup_hours, dua_iterations=dua_iterations,
                     dua_window_hours=dua_window_hours, checkpoint_hours=checkpoint_hours,
                     rerouting_period=rerouting_period, speed=speed, od_file=trips, profile_file=profile,
-                    workdir=workdir)
+                    workdir=workdir, signal_control=signal_control)
     console = Console(stderr=True)
     show = not quiet and console.is_terminal
     with Progress(TextColumn("[bold]{task.fields[stage]}"), BarColumn(), TextColumn("{task.description}"),

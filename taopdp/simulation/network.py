@@ -37,6 +37,9 @@ from taopdp.simulation.zones import RoadAttributes, centroid_net_file, road_attr
 CYCLE = 100.0
 YELLOW = 3.0
 MIN_GREEN = 5.0
+#: Signal control of the plans: fixed-time (default) or actuated (SUMO's gap-based actuation; each
+#: green may run from ``MIN_GREEN`` to twice its fixed-time duration).
+SIGNAL_CONTROLS = ("static", "actuated")
 BUILD_VERSION = 2
 #: Capacity per lane (veh/h) of physical (zone-centroid) networks: lanes = round(capacity / this).
 LANE_CAPACITY = 1800.0
@@ -136,18 +139,21 @@ def _road_attributes(od_file: str | Path | None, instance: Instance) -> RoadAttr
 
 
 def build_key(instance: Instance, od_file: str | None, speed: float, cycle: float,
-              roads: str | None = None) -> str:
+              roads: str | None = None, signal_control: str = "static") -> str:
     d: dict[str, object] = {"network": network_hash(instance.network), "od": str(od_file), "speed": speed,
                             "cycle": cycle, "version": BUILD_VERSION}
     if roads is not None:
         d["roads"] = roads
+    if signal_control != "static":      # the default build keeps its key
+        d["signal_control"] = signal_control
     payload = json.dumps(d, sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
 def build_network(instance: Instance, directory: str | Path, *, od_file: str | Path | None = None,
                   speed: float = DEFAULT_SPEED, cycle: float = CYCLE, yellow: float = YELLOW,
-                  min_green: float = MIN_GREEN, reuse: bool = True) -> SumoNetwork:
+                  min_green: float = MIN_GREEN, reuse: bool = True,
+                  signal_control: str = "static") -> SumoNetwork:
     """Build (or reuse, if already built with the same inputs) the SUMO network in ``directory``.
 
     Parameters
@@ -163,14 +169,20 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
         speeds, lanes from its capacities and signals at junctions only (:func:`road_plan`).
     speed
         Speed limit on every edge (m/s), unless ``od_file`` gives TNTP speeds.
+    signal_control
+        ``static`` (fixed-time plans, default) or ``actuated``: the same plans as SUMO ``actuated``
+        programs, every green phase with ``minDur = min_green`` and ``maxDur`` = twice its
+        fixed-time green (SUMO extends a green while its detectors see vehicles, gap 3 s).
     """
+    if signal_control not in SIGNAL_CONTROLS:
+        raise SimulationError(f"signal control must be one of {', '.join(SIGNAL_CONTROLS)}, got {signal_control!r}")
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     net = instance.network
     od = load_od(od_file, net)
     roads = _road_attributes(od_file, instance)
     layout = road_plan(instance, speed, roads)
-    key = build_key(instance, None if od_file is None else str(od_file), speed, cycle, layout.rule)
+    key = build_key(instance, None if od_file is None else str(od_file), speed, cycle, layout.rule, signal_control)
     manifest_path = directory / "network.json"
     if reuse and manifest_path.is_file():
         try:
@@ -232,7 +244,7 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
         fixed = sum(yellow if "y" in p.attrib["state"] else float(p.attrib["duration"]) for p in phases
                     if not ("G" in p.attrib["state"] or "g" in p.attrib["state"]))
         durations = _split_durations(demand, cycle, yellow, min_green, fixed)
-        tll.append(f'    <tlLogic id="{tid}" type="static" programID="0" offset="0">')
+        tll.append(f'    <tlLogic id="{tid}" type="{signal_control}" programID="0" offset="0">')
         plan = []
         gi = 0
         for p in phases:
@@ -246,7 +258,9 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
                 dur = yellow
             else:
                 dur = float(p.attrib["duration"])
-            tll.append(f'        <phase duration="{dur:g}" state="{st}"/>')
+            span = (f' minDur="{min_green:g}" maxDur="{2 * dur:g}"'
+                    if signal_control == "actuated" and ("G" in st or "g" in st) else "")
+            tll.append(f'        <phase duration="{dur:g}"{span} state="{st}"/>')
         tll.append("    </tlLogic>")
         signals[tid] = plan
     tll.append("</additional>")
@@ -277,7 +291,10 @@ def build_network(instance: Instance, directory: str | Path, *, od_file: str | P
                 "od_file": str(od_file) if od_file else "SiouxFalls_trips.tntp (default)",
                 "signal_split": "green ∝ static-UE approach flow (MSA, BPR), yellow 3 s, min green 5 s, "
                                 "netconvert's all-red clearance kept; cycle exactly 100 s"
-                                + ("" if layout.rule is None else f"; {layout.rule}"),
+                                + ("" if layout.rule is None else f"; {layout.rule}")
+                                + ("" if signal_control == "static" else
+                                   f"; {signal_control}: each green {min_green:g} s to twice its fixed-time "
+                                   "duration (SUMO actuated, gap-based)"),
                 "signals": signals}
     atomic_write_text(manifest_path, json.dumps(manifest, indent=1) + "\n")
     return _from_manifest(directory, manifest)

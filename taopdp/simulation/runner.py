@@ -46,7 +46,7 @@ from taopdp.simulation.demand import (
     shortest_path_mix,
     trips_for_hour,
 )
-from taopdp.simulation.network import SumoNetwork, build_network
+from taopdp.simulation.network import SIGNAL_CONTROLS, SumoNetwork, build_network
 from taopdp.simulation.sumo_env import (
     PYTHON,
     SimulationError,
@@ -88,6 +88,7 @@ class RunConfig:
     od_file: str | None = None
     profile_file: str | None = None
     workdir: str | None = None
+    signal_control: str = "static"
 
     def __post_init__(self) -> None:
         for name in ("hours", "checkpoint_hours"):
@@ -107,6 +108,9 @@ class RunConfig:
             raise SimulationError(f"--scale must be > 0, got {self.scale}")
         if self.dua_iterations < 0:
             raise SimulationError("--dua-iterations must be >= 0 (0 = free-flow shortest paths)")
+        if self.signal_control not in SIGNAL_CONTROLS:
+            raise SimulationError(f"--signal-control must be one of {', '.join(SIGNAL_CONTROLS)}, "
+                                  f"got {self.signal_control!r}")
 
     @property
     def warmup(self) -> float:
@@ -128,6 +132,8 @@ class RunConfig:
         d = asdict(self)
         for k in ("hours", "output", "workdir", "instance"):
             d.pop(k)
+        if d["signal_control"] == "static":       # runs from before the option keep their key
+            d.pop("signal_control")
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
     def command(self) -> str:
@@ -137,7 +143,7 @@ class RunConfig:
                  _num(self.warmup_hours), "--output", self.output]
         defaults = RunConfig(instance="", hours=1)
         for name in ("dua_iterations", "dua_window_hours", "checkpoint_hours", "rerouting_period", "speed",
-                     "od_file", "profile_file", "workdir"):
+                     "od_file", "profile_file", "workdir", "signal_control"):
             v = getattr(self, name)
             if v != getattr(defaults, name):
                 parts += [f"--{name.replace('_', '-')}", _num(v) if isinstance(v, float) else str(v)]
@@ -169,7 +175,8 @@ def prepare(config: RunConfig, *, report: Callable[[str], None] = log.info,
     instance = load_instance(resolve(config.instance))
     work = config.work_dir
     work.mkdir(parents=True, exist_ok=True)
-    sumo_net = build_network(instance, work / "net", od_file=config.od_file, speed=config.speed)
+    sumo_net = build_network(instance, work / "net", od_file=config.od_file, speed=config.speed,
+                             signal_control=config.signal_control)
     od = load_od(config.od_file, instance.network)
     profile = load_daily_profile(config.profile_file) if config.demand == "daily" else ()
     spec = DemandSpec(config.demand, config.scale, config.warmup, profile)
