@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Regenerates the shipped ground-truth datasets (run from the repository root). Sequential on
 # purpose: one SUMO process at a time. `RESUME=--resume instances/groundtruth/generate.sh`
-# continues interrupted runs from their last checkpoint (every 2 simulated hours).
+# continues interrupted runs from their last checkpoint (every 2 simulated hours). Cost: about
+# 15 min of one core (duaIterate ~1 min, daily run ~2 min, static run ~13 min); on a loaded machine
+# run it as `nice -n 5 instances/groundtruth/generate.sh`.
 set -euo pipefail
 PY=${PY:-.venv/bin/python}
 OUT=instances/groundtruth
