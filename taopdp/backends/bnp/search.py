@@ -5,7 +5,10 @@ until no elementary route of positive reduced profit is left; the LP value is th
 bound. Before that, every round gives the Lagrangian (Farley-type) bound
 ``z_RMP + Σ_g m_g · max(0, bound on the reduced profit of g)`` (the exact labelling's maximum, or
 the completion bound of a whole route after a heuristic pricing), so a valid upper bound is known
-at every moment (Boussier, Feillet & Gendreau 2007). Branching follows the same
+at every moment (Boussier, Feillet & Gendreau 2007). When every route profit is an integer (no
+decay), column generation at a node stops as soon as this bound, rounded down, equals the
+rounded RMP value: further columns cannot lower the node's bound, so it branches at once (the
+tailing-off of the last iterations is skipped). Branching follows the same
 paper: first on the use of a pair (eq. 5) or vertex by a class, then on the flow of one arc by a
 class; the down branch closes the pair / vertex / arc in that class's pricing network, the up
 branch is a row of the master whose dual enters the pricing. Incumbents come from integral node
@@ -308,11 +311,16 @@ class BranchAndPrice:
                 break
             if bound <= self._threshold():
                 return bound, None, master
+            if self.integral and bound <= self._round(obj) and not self._artificial(x):
+                break                  # the rounded Lagrangian bound meets the RMP's: more columns cannot lower it
             master.add(new)
-        artificial = sum(x[g] for g in range(len(self.classes)))
-        if artificial > INT_TOL:
+        if self._artificial(x):
             return -math.inf, None, master
         return bound, x, master
+
+    def _artificial(self, x: list[float]) -> bool:
+        """Whether the artificial columns carry flow (the node's routes cannot form a plan yet)."""
+        return sum(x[g] for g in range(len(self.classes))) > INT_TOL
 
     def _round(self, bound: float) -> float:
         """An upper bound on the objective; integral objectives take its floor."""
