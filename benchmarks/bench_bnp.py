@@ -38,7 +38,9 @@ CASES = {
 def fleet(name: str, m: int | None):
     """The shipped instance with its first ``m`` UAVs; Sioux Falls and Berlin-Friedrichshain get
     ``uav3`` a -> b and ``uav4`` b -> a beyond their two: on Sioux Falls a, b = 6, 24 (the other
-    stops of ``instances/sioux-gv.json``), on Berlin the two vertices farthest apart by flight time."""
+    stops of ``instances/sioux-gv.json``), on Berlin the two vertices farthest apart by flight time
+    among those with three or more neighbours other than the shipped UAVs' stops (a vertex of two
+    neighbours that two UAVs start from and end at has one pair left for the others, eq. 5)."""
     from taopdp.backends.problem import shortest_times
     from taopdp.instance import UAV, load_instance
 
@@ -49,8 +51,13 @@ def fleet(name: str, m: int | None):
     if name == "sioux":
         a, b = 6, 24
     else:
-        far = ((t, v, w) for v in sorted(inst.network.node_ids)
-               for w, t in shortest_times(inst.network, u1.speed, v).items())
+        near: dict[int, set[int]] = {}
+        for e in inst.network.edges:
+            near.setdefault(e.tail, set()).add(e.head)
+            near.setdefault(e.head, set()).add(e.tail)
+        stops = {v for u in inst.uavs for v in (u.start, u.end)}
+        ok = {v for v, n in near.items() if len(n) >= 3 and v not in stops}
+        far = ((t, v, w) for v in sorted(ok) for w, t in shortest_times(inst.network, u1.speed, v).items() if w in ok)
         _, a, b = max(far, key=lambda x: (x[0], -x[1], -x[2]))
     extra = (UAV("uav3", a, b, u1.speed, u1.budget), UAV("uav4", b, a, u1.speed, u1.budget))
     return replace(inst, name=f"{inst.name}-{m}", uavs=inst.uavs + extra[:m - len(inst.uavs)])
