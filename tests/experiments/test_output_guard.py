@@ -106,9 +106,11 @@ def test_shipped_results_match_their_specs():
 
 
 def _shipped_grid() -> tuple[Path, Path]:
+    """A shipped grid with its spec whose runs take milliseconds (``enum`` backend, not e.g. the
+    Anaheim study's ``alns`` at 2.75 s a flight)."""
     for grid in sorted((ROOT / "results").glob("*/grid.json")):
         spec = ROOT / "experiments" / f"{grid.parent.name}.toml"
-        if spec.is_file():
+        if spec.is_file() and load_spec(spec).backends == ("enum",):
             return grid.parent, spec
     pytest.skip("no shipped grid with its spec")
 
