@@ -57,7 +57,8 @@ class Priced:
     """Outcome of one pricing call: elementary columns (arc lists) with their reduced profits.
 
     ``best`` bounds the reduced profit of every elementary route: the least of the completion
-    bound of the whole route and, after an exact run, the maxima of its ng-relaxed rounds.
+    bound of the whole route and, after an exact run, the maxima of its ng-relaxed rounds
+    (``-inf`` when no route exceeds :data:`RC_EPS`).
     """
 
     columns: list[tuple[tuple[int, ...], float]]

@@ -1,0 +1,120 @@
+"""bnp's pricing against brute force: bidirectional and forward labelling, heuristic widths, bounds.
+
+On seeded random networks every elementary s -> e path within the budget is enumerated and its
+reduced profit computed from the arc values (eq. 1 with the decay of the arrival times); the
+labelling with full ng-sets (elementary) must find the same maximum forward and from both ends,
+with and without decay; every bound a pricing call reports (``Priced.best``) must be at least that
+maximum; heuristic columns must be elementary and priced right.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from tiny_instances import random_instance
+
+from taopdp.backends.bnp.completion import CompletionBound
+from taopdp.backends.bnp.network import PricingNetwork
+from taopdp.backends.bnp.pricing import RC_EPS, Pricer
+from taopdp.backends.problem import ProblemData
+from taopdp.formulations import get_formulation
+from taopdp.instance import UAV
+
+
+def _pricer(seed: int, formulation: str) -> tuple[Pricer, list[float], float]:
+    """A random open-route instance's pricer with random duals on the arcs (α) and its σ."""
+    rng = random.Random(seed)
+    inst = random_instance(rng, 7, 1)
+    budget = rng.uniform(80, 160)
+    for s, e in itertools.permutations(range(1, 8), 2):     # the first open route that fits
+        inst = replace(inst, uavs=(UAV("u0", s, e, 2.0, budget),))
+        data = ProblemData.build(inst, get_formulation(formulation).declare())
+        if data.uavs[0].feasible:
+            break
+    net = PricingNetwork.build(data, data.uavs[0])
+    pricer = Pricer(net, pair_once=True, group_by_pair=True)
+    alpha = [v - rng.uniform(0, 2) for v in net.value]
+    return pricer, alpha, rng.uniform(0, 1)
+
+
+def _brute(pricer: Pricer, alpha: list[float], sigma: float) -> float:
+    """Best reduced profit over the elementary s -> e paths within the budget (-inf: none)."""
+    net = pricer.net
+    best = -math.inf
+
+    def walk(v: int, t: float, rc: float, seen: set[int]) -> None:
+        nonlocal best
+        for a in net.out[v]:
+            j, t2 = net.head[a], t + net.dt[a]
+            if t2 > net.bounds.limit or j in seen:
+                continue
+            rc2 = rc + alpha[a] - net.slope[a] * t2
+            if j == net.end:
+                best = max(best, rc2 - sigma)
+            else:
+                walk(j, t2, rc2, seen | {j})
+
+    walk(net.start, 0.0, 0.0, {net.start})
+    return best
+
+
+def _cost(pricer: Pricer, alpha: list[float], arcs: tuple[int, ...]) -> float:
+    net, t, total = pricer.net, 0.0, 0.0
+    for a in arcs:
+        t += net.dt[a]
+        total += alpha[a] - net.slope[a] * t
+    return total
+
+
+@pytest.mark.parametrize("formulation", ["taop", "taop-dp"])
+@pytest.mark.parametrize("forward_only", [False, True], ids=["bidirectional", "forward"])
+@pytest.mark.parametrize("seed", range(15))
+def test_elementary_labelling_finds_the_brute_force_best(seed, formulation, forward_only):
+    pricer, alpha, sigma = _pricer(seed, formulation)
+    full = sum(pricer.bit.values())
+    pricer.ng = dict.fromkeys(pricer.ng, full)             # every vertex remembered: elementary paths
+    pricer.decaying = forward_only                         # forward labels only when "decaying"
+    bound = pricer.completion(alpha, frozenset())
+    paths, _ = pricer._label(alpha, sigma, frozenset(), bound, math.inf, 0)
+    best = _brute(pricer, alpha, sigma)
+    if best <= RC_EPS:
+        assert not paths
+        return
+    assert paths and paths[0][1] == pytest.approx(best, abs=1e-9)
+    for arcs, rc in paths:
+        assert pricer._repeated(arcs) is None
+        assert _cost(pricer, alpha, arcs) - sigma == pytest.approx(rc, abs=1e-9)
+
+
+@pytest.mark.parametrize("formulation", ["taop", "taop-dp"])
+@pytest.mark.parametrize("width", [None, 1, 3])
+@pytest.mark.parametrize("seed", range(15))
+def test_price_bounds_every_elementary_route_and_returns_elementary_columns(seed, formulation, width):
+    pricer, alpha, sigma = _pricer(seed, formulation)
+    found = pricer.price(alpha, sigma, frozenset(), math.inf, width)
+    best = _brute(pricer, alpha, sigma)
+    assert max(found.best, RC_EPS) >= best - 1e-9                # -inf: none above RC_EPS
+    for arcs, rc in found.columns:
+        assert pricer._repeated(arcs) is None
+        assert _cost(pricer, alpha, arcs) - sigma == pytest.approx(rc, abs=1e-9)
+        assert rc <= best + 1e-9
+    if width is None and best > RC_EPS:
+        assert found.columns and found.columns[0][1] == pytest.approx(best, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_joined_bounds_the_prefix_table_minus_a_decay(seed):
+    rng = np.random.default_rng(seed)
+    n = 30
+    cb = CompletionBound(np.arange(n), rng.uniform(-1, 5, n), rng.uniform(0, 0.01, n), rng.uniform(1, 20, n),
+                         rng.uniform(1, 20, n), 300.0)
+    for _ in range(200):
+        slope, lo = rng.uniform(0, 0.5), rng.uniform(0, 300)
+        hi = rng.uniform(lo, 300)
+        sampled = max(cb.within(t) - slope * t for t in np.linspace(lo, hi, 200))
+        assert cb.joined(slope, lo, hi) >= sampled - 1e-9
