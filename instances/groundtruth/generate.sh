@@ -16,5 +16,17 @@ mkdir -p $OUT/sioux-static-100h.work
 cp -n $OUT/sioux-daily-24h.work/route_mix.json $OUT/sioux-static-100h.work/ 2>/dev/null || true
 $PY -m taopdp.simulation.cli run instances/sioux.json --hours 100 --demand static "${COMMON[@]}" \
     --output $OUT/sioux-static-100h.npz $RESUME
+# Anaheim (instances/anaheim.json; OD zones mapped to road vertices through the TNTP connectors of
+# the net file beside the trips file): 5 % of the OD per hour, 1 h warm-up, DUA 3 iterations on 1 h.
+# Cost measured at load average 5-10: duaIterate ~4 min, daily ~24 min, static ~35 min.
+ANAHEIM=(--seed 1 --scale 0.05 --warmup-hours 1 --dua-iterations 3 --dua-window-hours 1 --checkpoint-hours 2
+         --od-file taopdp/data/tntp/Anaheim/Anaheim_trips.tntp)
+# the daily run reuses the static run's network and DUA route mix
+$PY -m taopdp.simulation.cli run instances/anaheim.json --hours 24 --demand static "${ANAHEIM[@]}" \
+    --output $OUT/anaheim-static-24h.npz $RESUME
+mkdir -p $OUT/anaheim-daily-24h.work
+cp -n $OUT/anaheim-static-24h.work/route_mix.json $OUT/anaheim-daily-24h.work/ 2>/dev/null || true
+$PY -m taopdp.simulation.cli run instances/anaheim.json --hours 24 --demand daily "${ANAHEIM[@]}" \
+    --output $OUT/anaheim-daily-24h.npz $RESUME
 $PY -m taopdp.simulation.cli provenance $OUT/sioux-daily-24h.npz $OUT/sioux-static-100h.npz \
-    --output $OUT/PROVENANCE.json
+    $OUT/anaheim-static-24h.npz $OUT/anaheim-daily-24h.npz --output $OUT/PROVENANCE.json
