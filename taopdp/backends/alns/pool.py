@@ -92,9 +92,9 @@ class RoutePool:
             if key not in self.routes[g]:
                 self.routes[g][key] = self.value(k, r)
 
-    def _master(self, routes: list[list[int]], integer: bool) -> tuple[Master, list[Column]]:
+    def _master(self, routes: list[list[int]]) -> tuple[Master, list[Column]]:
         """The set-packing model over the pool (the best :attr:`cap` routes per class and the
-        plan ``routes``); with ``integer`` that plan is the MIP start."""
+        plan ``routes``, which is the MIP start)."""
         pb = self.pb
         pair_once, vertex_once = pb.sharing.pair_once, pb.sharing.vertex_once
         arc, depot = pb.arc, pb.depot
@@ -112,25 +112,14 @@ class RoutePool:
         vertex_rows = sorted({v for c in cols for v in c.visits})
         mip = Master([len(m) for m in self.members], pair_rows, vertex_rows, [], 0.0, artificial=False)
         mip.add(cols)
-        if integer:
-            start = np.zeros(len(cols))
-            index = {(c.cls, c.vertices): i for i, c in enumerate(cols)}
-            for k, r in enumerate(routes):
-                start[index[self.cls[k], tuple(r)]] += 1.0
-            sol = highspy.HighsSolution()
-            sol.col_value, sol.value_valid = list(start), True
-            mip.h.setSolution(sol)
+        start = np.zeros(len(cols))
+        index = {(c.cls, c.vertices): i for i, c in enumerate(cols)}
+        for k, r in enumerate(routes):
+            start[index[self.cls[k], tuple(r)]] += 1.0
+        sol = highspy.HighsSolution()
+        sol.col_value, sol.value_valid = list(start), True
+        mip.h.setSolution(sol)
         return mip, cols
-
-    def duals(self, routes: list[list[int]]) -> tuple[dict[int, float], dict[int, float]] | None:
-        """Row duals of the LP relaxation over the pool: per pair (eq. 5 rows) and per vertex
-        (VERTEX_ONCE rows), the price a route pays for using it; ``None`` if the LP fails."""
-        lp, _ = self._master(routes, integer=False)
-        ok, _, _, y = lp.solve_lp()
-        if not ok:
-            return None
-        _, pair, vertex, _ = lp.duals(y)
-        return pair, vertex
 
     def solve(self, routes: list[list[int]], time_limit: float) -> tuple[float, list[list[int]]] | None:
         """The best plan of pooled routes (MIP value without constants, routes per UAV), or
@@ -141,7 +130,7 @@ class RoutePool:
         if len(self) == self.size_at_solve:
             return None
         self.size_at_solve = len(self)
-        mip, cols = self._master(routes, integer=True)
+        mip, cols = self._master(routes)
         got = mip.solve_mip(time_limit)
         if got is None:
             return None
