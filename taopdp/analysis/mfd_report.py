@@ -16,7 +16,7 @@ from taopdp.strict_json import dumps
 AXIS = {"flow": "average flow (veh / 10 min)", "density": "average density (veh / km)",
         "speed": "average speed (m / s)"}
 LABELS = {"ours": "Our Model", "linear": "Linear Info", "noinfo": "No Info", "otop-rv": "OTOP-RV",
-          "otop-rv-100": "OTOP-RV, 100 % coverage"}
+          "otop-rv-100": "OTOP-RV, 100 % coverage", "expected-error": "Expected Error"}
 #: Time-of-day windows of the hysteresis plots: the peak windows of the loop areas.
 HYSTERESIS = PEAKS
 

@@ -112,7 +112,7 @@ def test_mfd_cli_writes_loops_and_bad_error_model_is_one_line(tmp_path, capsys):
     code, out, err = taopdp([*base, "--policies", "ours,expected-error", "--error-model", str(good),
                              "-o", str(tmp_path / "c")], capsys)
     assert code == 0, err
-    assert "Hysteresis loop areas" in out and "expected-error" in out
+    assert "Hysteresis loop areas" in out and "| Expected Error |" in out
     doc = strict_loads((tmp_path / "c" / "mfd.json").read_text())
     assert [r["label"] for r in doc["loops"]["areas"]] == ["truth", "ours", "expected-error"]
     assert doc["config"]["policy_params"]["expected-error"]["model"] == str(good)
