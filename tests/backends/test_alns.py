@@ -164,11 +164,6 @@ def test_destroy_and_repair_keep_every_rule(name):
     assert applied > 0
 
 
-def test_runs_grow_with_the_route():
-    assert operators.max_run(5) == operators.MAX_RUN
-    assert operators.max_run(101) == 40
-
-
 def _engine(path: Path):
     inst = instance_from_chao(path)
     data, search = _search(inst, "top")

@@ -21,7 +21,6 @@ Road graphs (arc routing):
   (:class:`~taopdp.backends.heuristic.perturbation.Ruin`), which can also eject conflicting
   routes.
 
-Runs are up to :func:`max_run` edges long (a share of the route on long routes).
 Prize-only objectives on dense graphs (TOP) have their own engine, :mod:`~.dense`.
 
 Repair (:class:`Repair`): best gain-per-metre insertion of replacement paths with a random
@@ -44,10 +43,8 @@ if TYPE_CHECKING:
     from taopdp.backends.heuristic.search import Search
     from taopdp.backends.heuristic.state import RouteState
 
-#: longest run of edges a destroy operator takes out (road graphs): this many, or
-#: :data:`RUN_SHARE` of the route's edges on long routes
+#: longest run of edges a destroy operator takes out (road graphs)
 MAX_RUN = 10
-RUN_SHARE = 0.4
 #: route vertices on each side of a new part whose segments the repair tries
 MARGIN = 2
 
@@ -75,17 +72,12 @@ def _fits(state: RouteState, k: int, p: int, q: int, seg: list[int]) -> bool:
     return new_len <= pb.uavs[k].length_budget
 
 
-def max_run(n: int) -> int:
-    """Longest run taken out of a route of ``n`` vertices."""
-    return max(MAX_RUN, int(RUN_SHARE * (n - 1)))
-
-
 def _run(state: RouteState, k: int, rng: random.Random, lo: int = 2) -> tuple[int, int] | None:
-    """A random segment ``(p, q)`` of route ``k`` with ``lo <= q − p <= max_run(n)`` edges."""
+    """A random segment ``(p, q)`` of route ``k`` with ``lo <= q − p <= MAX_RUN`` edges."""
     n = len(state.routes[k])
     if n - 1 < lo:
         return None
-    size = rng.randint(lo, min(max_run(n), n - 1))
+    size = rng.randint(lo, min(MAX_RUN, n - 1))
     p = rng.randrange(n - size)
     return p, p + size
 
@@ -95,7 +87,7 @@ def _routes(state: RouteState, least: int) -> list[int]:
 
 
 def segment_removal(search: Search, rng: random.Random) -> Touched | None:
-    """Replace a run of 2..:func:`max_run` edges by the shortest path between its ends avoiding
+    """Replace a run of 2..:data:`MAX_RUN` edges by the shortest path between its ends avoiding
     every pair of the run (a closed tour may instead collapse to the stay route)."""
     state, pb = search.state, search.problem
     ks = _routes(state, 2)
@@ -128,7 +120,7 @@ def path_reinsertion(search: Search, rng: random.Random, tries: int = 20) -> Tou
     r, cum = state.routes[k], state.cum[k]
     n = len(r)
     p = rng.randrange(n - 1)
-    q = rng.randint(p + 1, min(n - 1, p + max_run(n)))
+    q = rng.randint(p + 1, min(n - 1, p + MAX_RUN))
     su, sv = r[p], r[q]
     slack = pb.uavs[k].length_budget - cum[-1] + (cum[q] - cum[p])
     dist = pb.dist
