@@ -17,8 +17,8 @@ same adaptive loop on the numpy engine of :mod:`~.dense`.
 
 Route recombination (:mod:`~.pool`), when the objective is a sum of per-route values: every route
 built is pooled, and every ``pool_every`` iterations and once at the end (a ``mip_share`` of the
-time limit is kept for it) a set-packing MIP over the pool picks the best plan of pooled routes;
-the search goes on from it when it is better.
+time limit, at most :data:`MIP_RESERVE` seconds, is kept for it) a set-packing MIP over the pool
+picks the best plan of pooled routes; the search goes on from it when it beats the best plan.
 
 Anytime: without ``options.time_limit`` the search runs :func:`default_time_limit` seconds (2 s up
 to 2 UAVs, 5 s with 10); the best plan so far is returned at the limit (``TIME_LIMIT``), or at
@@ -69,6 +69,10 @@ DENSE_REPAIRS = tuple((noise, power, out) for out in (False, True) for noise, po
                       ((0.0, 1.0), (0.2, 1.0), (0.5, 1.0), (0.2, 2.0)))
 #: repair operators: plain, mildly and strongly randomised insertion, all routes at once or one by one
 REPAIRS = tuple(operators.Repair(noise, seq) for seq in (False, True) for noise in (0.0, 0.3, 1.0))
+
+
+#: most seconds kept for the pool MIP at the end (and given to each MIP), whatever the limit
+MIP_RESERVE = 0.1
 
 
 def default_time_limit(n_uavs: int) -> float:
@@ -164,7 +168,7 @@ class AlnsBackend(Backend):
         eps, state = problem.eps, search.state
         valuer = route_valuer(search.objective, problem) if self.pool_every else None
         pool = RoutePool(problem, valuer) if valuer is not None else None
-        reserve = self.mip_share * limit if pool is not None else 0.0
+        reserve = min(self.mip_share * limit, MIP_RESERVE) if pool is not None else 0.0
         mips = 0
         cur = search.value()
 
@@ -259,7 +263,7 @@ class AlnsBackend(Backend):
         m = len(routes)
         engine.improve(list(range(m)), None, 0.0)
         pool = RoutePool(problem, lambda k, r: engine.route_value(r)) if self.pool_every else None
-        reserve = self.mip_share * limit if pool is not None else 0.0
+        reserve = min(self.mip_share * limit, MIP_RESERVE) if pool is not None else 0.0
         best, best_snap = engine.value(), engine.snapshot()
         found_at = time.perf_counter() - t0
         log = [f"start {best:g} after {found_at:.3f} s"]
