@@ -89,8 +89,15 @@ class AlnsBackend(Backend):
         Stop after this many iterations without a new best plan (before the time limit).
     restart
         Return to the best plan after this many iterations without a new best plan.
-    annealing
-        Start temperature (fraction of the best value) and cooling per iteration.
+    start, cooling
+        Annealing: start temperature (fraction of the best value) and cooling per iteration.
+    max_interior, max_span
+        Fix the segment neighbourhood of the road-graph moves (see ``Search``).
+    ils_rounds, ils_share
+        Rounds and share of the time limit of the start ILS (road graphs).
+    pool_every, mip_share
+        Iterations between two pool MIPs (0: no pool), and the share of the time limit (at most
+        :data:`MIP_RESERVE` seconds) kept for the last one.
     """
 
     name = "alns"
