@@ -42,8 +42,9 @@ RC_EPS = 1e-6
 #: memory starts as the current and previous vertex only and grows by DSSR where cycles appear,
 #: which measured fastest on both road networks and Chao's complete graphs (vs 8)
 NG_SIZE = 1
-#: labels kept per vertex by the heuristic pricing runs, tried in turn until one finds a column
-HEURISTIC_WIDTHS = (3, 12, 40)
+#: labels kept per vertex by the heuristic pricing runs, tried in turn until one finds a column;
+#: widening to (3, 12, 40) measured 1.7x slower on Anaheim 2 and 4 UAVs and gave Berlin the same bound
+HEURISTIC_WIDTHS = (3,)
 #: best paths of the relaxation kept per labelling run (columns and DSSR cycles come from these)
 TOP_PATHS = 120
 
