@@ -443,6 +443,9 @@ def _restore(saved: list[dict], state: MonitoringState, records: list[FlightReco
     state.last_time[:] = last["last_time"]
     state.last_visit[:] = last["last_visit"]
     counts = np.asarray(last["counts"], dtype=float).reshape(session.counts.shape[0], -1)
+    if "bus_speeds" not in last["session"]:
+        raise RunError("cannot resume the live run: its checkpoint was written before GV stops were off the lane "
+                       "(2026-12-15); start afresh (--fresh)")
     session.restore(last["session"], counts)
     _fill(state.setup.truth, session)
     st = work / last["state"]

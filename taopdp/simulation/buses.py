@@ -27,10 +27,11 @@ from xml.sax.saxutils import quoteattr
 from taopdp.errors import TaopdpError
 from taopdp.instance import Instance
 
-#: vType of the GV buses: a 12-m bus, no speed deviation, not rerouted by SUMO's device.
+#: vType of the GV buses: a 12-m bus, no speed deviation, not rerouted by SUMO's device, never teleported
+#: (a held or jammed GV is late; teleported after 300 s it jumped past its stop and missed the UAV).
 BUS_VTYPE = "gvbus"
 BUS_VTYPE_XML = (f'<vType id="{BUS_VTYPE}" vClass="bus" length="12" minGap="2.5" accel="1.2" decel="4.0" '
-                 'speedFactor="1" speedDev="0">'
+                 'speedFactor="1" speedDev="0" timeToTeleport="-1">'
                  '<param key="device.rerouting.probability" value="0"/></vType>')
 #: Default dwell time (minimum stop at a rendezvous: the battery swap), s.
 DEFAULT_DWELL = 30.0
