@@ -67,12 +67,23 @@ class UavBounds:
         return self.closed or self.to_end.get(self.uav.start, math.inf) <= self.limit
 
     @classmethod
-    def build(cls, net: RoadNetwork, uav: UAV) -> UavBounds:
+    def build(cls, net: RoadNetwork, uav: UAV,
+              times: dict[tuple[int, float, bool], Mapping[int, float]] | None = None) -> UavBounds:
+        """Bounds of ``uav``; ``times`` caches shortest times by (vertex, speed, reverse), so
+        UAVs that share a start, an end or a speed share one Dijkstra run (never mutated)."""
         s, e = uav.start, uav.end
         limit = uav.budget * (1 + BUDGET_TOL)
         prune = limit * (1 + PRUNE_SLACK)
-        to_end = shortest_times(net, uav.speed, e, reverse=True)
-        from_start = shortest_times(net, uav.speed, s)
+        cache = {} if times is None else times
+
+        def timed(v: int, reverse: bool) -> Mapping[int, float]:
+            key = (v, uav.speed, reverse)
+            if key not in cache:
+                cache[key] = shortest_times(net, uav.speed, v, reverse=reverse)
+            return cache[key]
+
+        to_end = timed(e, True)
+        from_start = timed(s, False)
         inf = math.inf
         live = tuple(v for v in net.node_ids if from_start.get(v, inf) + to_end.get(v, inf) <= prune)
         alive = set(live)
@@ -104,7 +115,8 @@ class ProblemData:
     @classmethod
     def build(cls, instance: Instance, declaration: Declaration) -> ProblemData:
         net = instance.network
-        return cls(instance, declaration, tuple(UavBounds.build(net, u) for u in instance.uavs))
+        times: dict[tuple[int, float, bool], Mapping[int, float]] = {}
+        return cls(instance, declaration, tuple(UavBounds.build(net, u, times) for u in instance.uavs))
 
     @cached_property
     def _pairs(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
