@@ -13,7 +13,9 @@ process (libsumo: one simulation per process), ``--repeats`` rounds in rotating 
 * ``route-file``: :func:`~taopdp.simulation.runner.run_simulation` (the recording run: route file
   per segment, 10-minute steps with run statistics, state saved, dataset written);
 * ``vehicle-add``: the recording run's segment as it was before (routes through
-  ``libsumo.route.add``, each hour's trips through ``libsumo.vehicle.add``), below.
+  ``libsumo.route.add``, each hour's trips through ``libsumo.vehicle.add``), below;
+* ``libsumo``: libsumo on exactly ``plain``'s options and files, one ``simulationStep(end)``: the
+  cost of the library itself against the binary, without any of the recording run's code.
 
 Per variant: wall time of the simulation (plain: the process; recording runs: libsumo start to
 close: the segment's ``wall_time_s``, which includes writing its route file) and CPU time (plain:
@@ -62,7 +64,7 @@ from taopdp.simulation.sumo_env import binary, import_libsumo, sumo_environ
 ROOT = Path(__file__).resolve().parents[1]
 SIOUX = ROOT / "instances" / "sioux.json"
 SHIPPED_MIX = ROOT / "instances" / "groundtruth" / "sioux-static-100h.work" / "route_mix.json"
-VARIANTS = ("plain", "route-file", "vehicle-add")
+VARIANTS = ("plain", "route-file", "vehicle-add", "libsumo")
 
 
 def _config(tmp: Path, hours: float, mix: Path | None) -> RunConfig:
@@ -109,6 +111,35 @@ def _vehicle_add_segment(prep: Prepared, out: Path) -> Path:
     return edgedata
 
 
+def _plain_options(prep: Prepared, tmp: Path, variant: str) -> tuple[list[str], Path]:
+    """``plain``'s options (route file, additional files, state saved at the end) and the edgeData
+    file, with outputs in ``tmp/variant``."""
+    cfg = prep.config
+    routes = tmp / "vehicles.rou.xml"
+    if not routes.is_file():
+        write_route_file(prep, 0.0, cfg.end, routes)
+    out = tmp / variant
+    out.mkdir(exist_ok=True)
+    additional, edgedata = write_additional(out, 0.0, cfg.end, cfg.warmup, variant)
+    opts = sumo_options(prep, begin=0.0, end=cfg.end, additional=additional, log_file=out / "sumo.log")
+    opts += ["--route-files", str(routes), "--save-state.times", f"{cfg.end:g}",
+             "--save-state.files", str(out / "state.xml.gz")]
+    assert edgedata is not None
+    return opts, edgedata
+
+
+def _bare_libsumo(prep: Prepared, tmp: Path) -> dict:
+    opts, edgedata = _plain_options(prep, tmp, "libsumo")
+    libsumo = import_libsumo()
+    c0, t0 = time.process_time(), time.perf_counter()
+    libsumo.start([binary("sumo")] + opts)
+    try:
+        libsumo.simulationStep(prep.config.end)
+    finally:
+        libsumo.close()
+    return {"wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0, "edgedata": str(edgedata)}
+
+
 def worker(variant: str, tmp: Path, hours: float, mix: Path | None) -> dict:
     """One recording run in this process; its wall and CPU time."""
     cfg = _config(tmp, hours, mix)
@@ -118,6 +149,8 @@ def worker(variant: str, tmp: Path, hours: float, mix: Path | None) -> dict:
         return {"wall_s": sum(s["wall_time_s"] for s in segs), "cpu_s": sum(s["cpu_time_s"] for s in segs),
                 "edgedata": str(Path(cfg.workdir) / gt.metadata["segments"][0]["edgedata"])}
     prep = prepare(cfg, report=lambda m: None)
+    if variant == "libsumo":
+        return _bare_libsumo(prep, tmp)
     out = tmp / variant
     out.mkdir(exist_ok=True)
     c0, t0 = time.process_time(), time.perf_counter()
@@ -126,15 +159,7 @@ def worker(variant: str, tmp: Path, hours: float, mix: Path | None) -> dict:
 
 
 def _plain(prep: Prepared, tmp: Path) -> dict:
-    cfg = prep.config
-    out = tmp / "plain"
-    if not out.is_dir():
-        out.mkdir()
-        write_route_file(prep, 0.0, cfg.end, out / "vehicles.rou.xml")
-    additional, edgedata = write_additional(out, 0.0, cfg.end, cfg.warmup, "plain")
-    opts = sumo_options(prep, begin=0.0, end=cfg.end, additional=additional, log_file=out / "sumo.log")
-    opts += ["--route-files", str(out / "vehicles.rou.xml"), "--save-state.times", f"{cfg.end:g}",
-             "--save-state.files", str(out / "state.xml.gz")]
+    opts, edgedata = _plain_options(prep, tmp, "plain")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     p = subprocess.run([binary("sumo"), *opts], capture_output=True, text=True, env=sumo_environ())
@@ -164,7 +189,7 @@ def compare(hours: float, repeats: int, mix: Path | None, tmp: Path) -> dict:
     prep = prepare(cfg, report=lambda m: None)   # network and route mix, cached for the workers
     runs: dict[str, list[dict]] = {v: [] for v in VARIANTS}
     for r in range(repeats):
-        order = VARIANTS[r % 3:] + VARIANTS[:r % 3]
+        order = VARIANTS[r % len(VARIANTS):] + VARIANTS[:r % len(VARIANTS)]
         for v in order:
             runs[v].append(_plain(prep, tmp) if v == "plain" else _run_worker(v, tmp, hours, mix))
             print(f"round {r + 1}/{repeats} {v}: wall {runs[v][-1]['wall_s']:.1f} s, "

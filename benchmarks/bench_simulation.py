@@ -5,8 +5,8 @@ Protocol (docs/simulation.md, "Measured costs"): one run of each, on the shipped
 (2 % of the OD matrix, seed 1), sequentially (never two SUMO processes at once).
 
 * ``test_recording_vs_plain_sumo``: ``SIM_HOURS`` simulated hours (default 2: 1 h warm-up + 1 h
-  recorded). (a) ``taopdp simulate run`` — libsumo, vehicles inserted from Python, edgeData output,
-  state saved at the end — in a subprocess; its segment wall time. (b) the plain ``sumo`` binary on
+  recorded). (a) ``taopdp simulate run`` — libsumo, the vehicles from a route file, edgeData
+  output, state saved at the end — in a subprocess; its segment wall time. (b) the plain ``sumo`` binary on
   the same network, additional files, options and vehicles (written as a route file); process wall
   time. Alternated ``REPEAT`` (default 3) times; the minimum of each is used, which filters
   interference from other processes on the machine. Reports simulated hours per wall hour of both
