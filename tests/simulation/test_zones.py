@@ -133,3 +133,41 @@ def test_bad_zone_file_cli_one_line(tmp_path):
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "node 999" in lines[0], p.stderr
     assert isinstance(ZoneError("f", "x", "y"), TaopdpError)
+
+
+# -- shipped Anaheim datasets ----------------------------------------------------------------------
+
+GT_DIR = ROOT / "instances" / "groundtruth"
+SHIPPED = {"anaheim-static-24h.npz": ("static", 24, 144), "anaheim-daily-24h.npz": ("daily", 24, 144)}
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_shipped_anaheim_dataset(name):
+    import json
+    import shlex
+
+    import numpy as np
+
+    from taopdp.simulation.dataset import load_ground_truth, network_hash
+    from taopdp.simulation.runner import RunConfig
+
+    path = GT_DIR / name
+    if not path.is_file():
+        pytest.skip(f"{path} not generated yet (instances/groundtruth/generate.sh)")
+    inst = load_instance(ROOT / "instances" / "anaheim.json")
+    demand, hours, T = SHIPPED[name]
+    gt = load_ground_truth(path, inst)
+    m = gt.metadata
+    assert m["complete"] and gt.n_intervals == T and gt.start == 3600.0 and m["demand"] == demand
+    assert m["network_hash"] == network_hash(inst.network) and m["hours"] == hours
+    assert np.isfinite(gt.flow).all() and (gt.flow >= 0).all() and not m["jammed"]
+    assert m["od_trips_per_hour_scale1"] == pytest.approx(104694.4)
+    assert "round(capacity / 1800)" in m["sumo_network"]["signal_split"]
+    argv = shlex.split(m["command"])
+    opts = dict(zip(argv[4::2], argv[5::2], strict=False))
+    assert Path(ROOT / argv[3]).resolve() == (ROOT / "instances" / "anaheim.json").resolve()
+    assert opts["--od-file"] == "taopdp/data/tntp/Anaheim/Anaheim_trips.tntp"
+    assert Path(ROOT / opts["--output"]).resolve() == path.resolve()
+    assert RunConfig(**m["config"]).command() == m["command"]
+    prov = json.loads((GT_DIR / "PROVENANCE.json").read_text())
+    assert prov[name]["command"] == m["command"]
