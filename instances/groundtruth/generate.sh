@@ -28,11 +28,12 @@ mkdir -p $OUT/anaheim-daily-24h.work
 cp -n $OUT/anaheim-static-24h.work/route_mix.json $OUT/anaheim-daily-24h.work/ 2>/dev/null || true
 $PY -m taopdp.simulation.cli run instances/anaheim.json --hours 24 --demand daily "${ANAHEIM[@]}" \
     --output $OUT/anaheim-daily-24h.npz $RESUME
-# Sioux Falls, changing demand that congests (issue 11): the daily profile x 4.5 % with actuated signals
-# and its own route assignment at that scale (on the actuated network). Cost at load average ~9:
-# duaIterate ~14 min; the run's wall time is in PROVENANCE.json.
+# Sioux Falls, changing demand that congests (issue 11): actuated signals, the route assignment on 1 h
+# at 4.5 % (--scale), the daily profile x 0.875 (taopdp/data/demand_profile_daily_congested.csv: peaks
+# 3.94 %). Cost at load average ~9: duaIterate ~11 min, run ~13 min.
 $PY -m taopdp.simulation.cli run instances/sioux.json --hours 24 --demand daily --seed 1 --scale 0.045 \
     --warmup-hours 2 --dua-iterations 6 --dua-window-hours 1 --checkpoint-hours 2 --signal-control actuated \
+    --profile-file taopdp/data/demand_profile_daily_congested.csv \
     --output $OUT/sioux-daily-congested-24h.npz $RESUME
 $PY -m taopdp.simulation.cli provenance $OUT/sioux-daily-24h.npz $OUT/sioux-static-100h.npz \
     $OUT/anaheim-static-24h.npz $OUT/anaheim-daily-24h.npz $OUT/sioux-daily-congested-24h.npz \
