@@ -11,6 +11,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from taopdp.instance import load_instance
@@ -75,3 +76,24 @@ def test_bad_signal_control_is_one_line_exit_2(tmp_path):
     assert p.returncode == 2
     assert p.stderr.strip().splitlines() == ["error: --signal-control must be one of static, actuated, got 'smart'"]
     assert not out.exists() and not (tmp_path / "gt.work").exists()
+
+
+def test_shipped_congested_dataset_is_what_the_docs_say():
+    from taopdp.analysis.hysteresis import speed_drop
+    from taopdp.analysis.mfd import series_from_arrays
+
+    gt_dir = ROOT / "instances" / "groundtruth"
+    name = "sioux-daily-congested-24h.npz"
+    gt = load_ground_truth(gt_dir / name, load_instance(SIOUX))
+    m = gt.metadata
+    assert m["complete"] and gt.n_intervals == 144 and gt.start == 7200.0
+    assert RunConfig(**m["config"]).command() == m["command"]
+    assert "--signal-control actuated" in m["command"]
+    assert "--profile-file taopdp/data/demand_profile_daily_congested.csv" in m["command"]
+    assert json.loads((gt_dir / "PROVENANCE.json").read_text())[name]["command"] == m["command"]
+    assert m["stats"]["teleports"] == 60 and m["stats"]["vehicles_inserted"] == 180774
+    s = series_from_arrays("truth", {"flow": gt.flow, "density": gt.density, "speed": gt.speed},
+                           600.0 * np.arange(gt.n_intervals))
+    d = speed_drop(s)
+    assert round(d["free_flow_speed"], 2) == 12.05
+    assert round(d["morning_drop"], 2) == 0.27 and round(d["afternoon_drop"], 2) == 0.30
