@@ -5,6 +5,8 @@ from __future__ import annotations
 from itertools import pairwise
 from pathlib import Path
 
+import numpy as np
+
 from taopdp import library
 from taopdp.experiments.spec import load_spec
 from taopdp.instance import load_instance
@@ -64,3 +66,15 @@ def test_one_flight_on_anaheim_with_the_study_backend():
     (rec,) = res.flights
     assert {u: route[-1] for u, route in rec.flown.items()} == {u.id: u.end for u in inst.uavs}
     assert len(rec.observed_edges) > 20 and res.observed.any()
+
+
+def test_study_dataset_is_the_first_12_h_of_the_shipped_24_h_one():
+    """The grid's input, anaheim-static-12h.npz, is the first 72 intervals of anaheim-static-24h.npz
+    (the 24-h run resumed the 12-h one from the same state): the study's provenance is that file's."""
+    folder = ROOT / "instances" / "groundtruth"
+    part, full = np.load(folder / "anaheim-static-12h.npz"), np.load(folder / "anaheim-static-24h.npz")
+    assert part["flow"].shape == (796, 72) and full["flow"].shape == (796, 144)
+    assert np.array_equal(part["edge_ids"], full["edge_ids"])
+    for name in ("flow", "density", "speed"):
+        assert np.array_equal(part[name], full[name][:, :72], equal_nan=True), name
+    assert part["start"] == full["start"] and part["interval"] == full["interval"]
