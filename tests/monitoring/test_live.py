@@ -125,6 +125,10 @@ LIVE_SCRIPT = textwrap.dedent("""
     if mode == "ghost":
         r = run_live(inst, "ours", flights=2, buses=False, predictor="timetable", workdir=work, **sim)
         res["truth"] = r.truth.tolist()
+    elif mode == "ghost-coverage":      # history: the recording run's dataset (argv[5])
+        from taopdp.simulation.dataset import load_ground_truth
+        r = run_live(inst, "ours", flights=2, buses=False, predictor="timetable", workdir=work, coverage=0.5,
+                     history=load_ground_truth(sys.argv[5]), **sim)
     elif mode == "ghost-events":
         r = run_live(inst, "ours", flights=2, buses=False, predictor="timetable", workdir=work,
                      events=[RendezvousChange(1200.0, "uav1", 21)], **sim)
@@ -151,10 +155,11 @@ LIVE_SCRIPT = textwrap.dedent("""
 """)
 
 
-def _live(mode, tmp_path, work="work"):
+def _live(mode, tmp_path, work="work", *extra):
     """One run_live in its own process (libsumo: one simulation from scratch per process)."""
     out = tmp_path / f"{mode}.json"
-    p = subprocess.run([sys.executable, "-c", LIVE_SCRIPT, mode, str(SIOUX_GV), str(tmp_path / work), str(out)],
+    p = subprocess.run([sys.executable, "-c", LIVE_SCRIPT, mode, str(SIOUX_GV), str(tmp_path / work), str(out),
+                        *extra],
                        capture_output=True, text=True, env=sumo_environ(), timeout=1200, cwd=ROOT)
     assert p.returncode == 0, p.stderr[-3000:]
     return json.loads(out.read_text())
@@ -196,6 +201,14 @@ def test_ghost_buses_give_the_recorded_run(tmp_path):
     assert ch["scripted"] and ch["predicted"] == 21 and ch["time"] == 1200.0
     meet = next(m for m in ev["run"]["live"]["meetings"] if m["leg"] == 0 and m["uav"] == "uav1")
     assert meet["vertex"] == meet["actual_bus_vertex_at_end"] == 21 and not meet["missed"]
+    # coverage 50 % with the recording as history (--history): Step 0 as the recorded run's
+    cov = _live("ghost-coverage", tmp_path, "work-coverage", str(npz))
+    rec = run_policy(inst, gt, "ours", flights=2, start=0.0, coverage=0.5, seed=0, backend="enum")
+    ref = rec.comparable()
+    assert cov["mae"] == rec.mae and cov["run"]["flights"][0]["weights"] != live["run"]["flights"][0]["weights"]
+    for a, b in zip(cov["run"]["flights"], ref["flights"], strict=True):
+        for k in ("weights", "plan", "observed_edges", "objective", "mae"):
+            assert a[k] == b[k], k
 
 
 @pytest.mark.slow
