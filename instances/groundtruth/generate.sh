@@ -35,6 +35,11 @@ $PY -m taopdp.simulation.cli run instances/sioux.json --hours 24 --demand daily 
     --warmup-hours 2 --dua-iterations 6 --dua-window-hours 1 --checkpoint-hours 2 --signal-control actuated \
     --profile-file taopdp/data/demand_profile_daily_congested.csv \
     --output $OUT/sioux-daily-congested-24h.npz $RESUME
+# Sioux Falls, changing demand at 3 % with fixed-time signals (issue 11): peaks congest (space-mean
+# network speed -48 % / -53 %) with 0 teleports. Two segments (14 h + 12 h). Cost ~4.5 min + DUA ~2 min.
+$PY -m taopdp.simulation.cli run instances/sioux.json --hours 24 --demand daily --seed 1 --scale 0.03 \
+    --warmup-hours 2 --dua-iterations 6 --dua-window-hours 1 --checkpoint-hours 14 \
+    --output $OUT/sioux-daily-3pct-24h.npz $RESUME
 $PY -m taopdp.simulation.cli provenance $OUT/sioux-daily-24h.npz $OUT/sioux-static-100h.npz \
     $OUT/anaheim-static-24h.npz $OUT/anaheim-daily-24h.npz $OUT/sioux-daily-congested-24h.npz \
-    --output $OUT/PROVENANCE.json
+    $OUT/sioux-daily-3pct-24h.npz --output $OUT/PROVENANCE.json

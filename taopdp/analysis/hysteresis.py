@@ -22,11 +22,15 @@ Fewer than three finite points enclose nothing (area 0).
 
 **Speed drop.** ``1 − v_peak / v_free``: ``v_free`` is the mean network speed over the night hours
 ``[0, 5)`` (demand factor ≤ 0.2 in the shipped profiles; free flow), ``v_peak`` the lowest interval
-speed inside a peak window.
+speed inside a peak window. It is reported for two network speeds: the edge mean of
+:func:`taopdp.analysis.mfd.network_averages` (the MFD's speed axis, every edge counts alike) and
+the space-mean speed of :func:`space_mean_speed` (vehicle-km over vehicle-hours, Geroliminis &
+Daganzo 2008), which weights each edge by the vehicles on it and is the usual "network speed".
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -52,6 +56,21 @@ def shoelace_area(x: np.ndarray, y: np.ndarray) -> float:
     if len(x) < 3:
         return 0.0
     return float(-0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def space_mean_speed(density: np.ndarray, speed: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Space-mean network speed per interval, ``Σ_i k_i l_i v_i / Σ_i k_i l_i``.
+
+    ``density`` (veh/km) and ``speed`` (m/s) are ``(E, N)``, ``lengths`` (m) is ``(E,)``: ``k_i l_i``
+    is the mean number of vehicles on edge ``i``, so this is vehicle-km travelled over vehicle-hours
+    spent. Edges with no speed (no vehicle) weigh nothing; an interval with no vehicle at all is NaN.
+    """
+    k = np.asarray(density, dtype=float)
+    v = np.asarray(speed, dtype=float)
+    w = np.where(np.isfinite(k) & np.isfinite(v), k, 0.0) * np.asarray(lengths, dtype=float)[:, None]
+    num = (w * np.nan_to_num(v)).sum(axis=0)
+    den = w.sum(axis=0)
+    return np.divide(num, den, out=np.full(k.shape[1], np.nan), where=den > 0)
 
 
 def _in_window(s: MFDSeries, h0: float, h1: float, analysed: np.ndarray) -> MFDSeries:
@@ -90,6 +109,10 @@ def study_loops(study: MFDStudy) -> dict[str, Any]:
     """Loop areas of the truth and of every reconstruction over the analysed window, each
     reconstruction's relative error ``(A_est − A_true) / |A_true|``, and the truth's speed drop."""
     truth = loop_areas(study.truth, study.window)
+    drops = {"speed_drop": speed_drop(study.truth)}
+    if "space_mean_speed" in study.config:
+        sms = np.asarray(study.config["space_mean_speed"], dtype=float)
+        drops["speed_drop_space_mean"] = speed_drop(replace(study.truth, speed=sms))
     rows: list[dict[str, Any]] = [{"label": "truth", **truth}]
     for label, s in study.estimates.items():
         est = loop_areas(s, study.window)
@@ -98,4 +121,4 @@ def study_loops(study: MFDStudy) -> dict[str, Any]:
         rows.append({"label": label, **est, **rel})
     return {"definition": "clockwise-positive shoelace area of the closed network trajectory per peak "
                           "window (taopdp.analysis.hysteresis)",
-            "peaks": [list(p) for p in PEAKS], "areas": rows, "speed_drop": speed_drop(study.truth)}
+            "peaks": [list(p) for p in PEAKS], "areas": rows, **drops}

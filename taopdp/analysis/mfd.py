@@ -315,6 +315,19 @@ def study_from_results(results: dict[str, Any], gt, skip_hours: float = 2.0) -> 
     return MFDStudy(truth, estimates, window, errors, {"skip_hours": skip_hours})
 
 
+def _truth_space_mean_speed(instance, gt, result, n: int) -> list[float]:
+    """Ground truth's space-mean network speed over a run's ``n`` intervals
+    (:func:`taopdp.analysis.hysteresis.space_mean_speed`)."""
+    from taopdp.analysis.hysteresis import space_mean_speed
+
+    n0, rows = _window_and_rows(result, gt)
+    length = {e.id: e.length for e in instance.network.edges}
+    lengths = np.array([length[e] for e in result.edge_ids], dtype=float)
+    k = np.asarray(gt.density, dtype=float)[rows, n0:n0 + n]
+    v = np.asarray(gt.speed, dtype=float)[rows, n0:n0 + n]
+    return [float(x) for x in space_mean_speed(k, v, lengths)]
+
+
 def run_mfd_study(instance, gt, runs: Sequence[PolicyRun] = PAPER_RUNS, *, flights: int = 48,
                   start: float = 0.0, seed: int = 0, backend: str = "enum", skip_hours: float = 2.0,
                   policy_params: dict[str, dict[str, Any]] | None = None,
@@ -333,6 +346,8 @@ def run_mfd_study(instance, gt, runs: Sequence[PolicyRun] = PAPER_RUNS, *, fligh
         if on_run:
             on_run(r.label, k + 1, len(runs))
     study = study_from_results(results, gt, skip_hours)
+    study.config["space_mean_speed"] = _truth_space_mean_speed(instance, gt, next(iter(results.values())),
+                                                               len(study.truth.t))
     study.config.update({"flights": flights, "start": start, "seed": seed, "backend": backend,
                          "runs": [{"policy": r.policy, "coverage": r.coverage, "label": r.label}
                                   for r in runs]})

@@ -109,6 +109,11 @@ def loops_markdown(study: MFDStudy) -> str:
     out += ["", f"Ground-truth network speed: {f(d['free_flow_speed'])} m/s at night (0–5 h); lowest "
             + "; ".join(f"{peak} {f(d[peak + '_min_speed'])} m/s ({f(-d[peak + '_drop'], True)})"
                         for peak, _, _ in PEAKS) + "."]
+    if "speed_drop_space_mean" in lp:
+        d = lp["speed_drop_space_mean"]
+        out += ["", f"Space-mean network speed (vehicle-km / vehicle-hours): {f(d['free_flow_speed'])} m/s at "
+                "night; lowest " + "; ".join(f"{peak} {f(d[peak + '_min_speed'])} m/s "
+                                            f"({f(-d[peak + '_drop'], True)})" for peak, _, _ in PEAKS) + "."]
     return "\n".join(out) + "\n"
 
 
@@ -205,7 +210,8 @@ def mfd_json(study: MFDStudy) -> str:
             row[k] = v
         errors.append(row)
     loops = study_loops(study)
-    for row in [*loops["areas"], loops["speed_drop"]]:
+    for row in [*loops["areas"], loops["speed_drop"], *([loops["speed_drop_space_mean"]]
+                                                         if "speed_drop_space_mean" in loops else [])]:
         for k, v in row.items():
             if isinstance(v, float) and not math.isfinite(v):
                 reasons[k] = ("the ground truth's loop area is 0" if k.endswith("rel_error")

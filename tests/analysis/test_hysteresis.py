@@ -85,6 +85,22 @@ def test_study_loops_relative_error():
     assert [p[0] for p in hysteresis.PEAKS] == ["morning", "afternoon"]
 
 
+def test_space_mean_speed_by_hand_and_in_study_loops():
+    # edge 0: 2 veh/km on 500 m at 10 m/s (1 vehicle); edge 1: 4 veh/km on 1000 m at 4 m/s (4 vehicles)
+    # interval 2: edge 1 empty (no speed) -> only edge 0 counts; interval 3: no vehicle at all -> NaN
+    density = np.array([[2.0, 2.0, 2.0, 0.0], [4.0, 0.0, 0.0, 0.0]])
+    speed = np.array([[10.0, 10.0, 10.0, np.nan], [4.0, 4.0, np.nan, np.nan]])
+    v = hysteresis.space_mean_speed(density, speed, np.array([500.0, 1000.0]))
+    assert v[0] == pytest.approx((1 * 10 + 4 * 4) / 5)        # 5.2 m/s, not the edge mean 7
+    assert v[1] == pytest.approx(10.0) and v[2] == pytest.approx(10.0) and np.isnan(v[3])
+    clock = [1.0, 6.0, 7.0, 8.0]
+    truth = _series("truth", clock, [0, 0, 1, 1], [0, 1, 1, 0], [10, 10, 10, 10])
+    study = MFDStudy(truth, {}, np.ones(4, dtype=bool), [], {"space_mean_speed": [10.0, 8.0, 4.0, 6.0]})
+    lp = study_loops(study)
+    assert lp["speed_drop"]["morning_drop"] == pytest.approx(0.0)
+    assert lp["speed_drop_space_mean"]["morning_drop"] == pytest.approx(0.6)
+
+
 def test_mfd_cli_writes_loops_and_bad_error_model_is_one_line(tmp_path, capsys):
     import json
 
