@@ -4,10 +4,11 @@
 network, trips, route mix, SUMO options and insertion schedule) in segments that the caller opens,
 steps and closes, so that a monitoring run can act between steps:
 
-* :meth:`LiveSession.open` starts SUMO for ``[begin, end)`` (fresh, or from a saved state), inserts
-  the trips departing in it exactly as :func:`~taopdp.simulation.runner.run_simulation` does (an
-  hour at a time, at the start of the segment and of every hour), and the GV buses
-  (:mod:`taopdp.simulation.buses`) when their departure falls in the segment;
+* :meth:`LiveSession.open` starts SUMO for ``[begin, end)`` (fresh, or from a saved state) with the
+  trips departing in it in a route file, exactly as :func:`~taopdp.simulation.runner.run_simulation`
+  does (:func:`~taopdp.simulation.runner.write_route_file`, ``--route-files``; the trips of earlier
+  segments that are still waiting come with the state, so none is inserted twice), and inserts the
+  GV buses (:mod:`taopdp.simulation.buses`) when their departure falls in the segment;
 * :meth:`LiveSession.step_to` advances one 1-s step at a time and counts, per edge, the vehicles
   that appear on it (entered from another edge or inserted on it): the recording run's **flow**
   ``entered + departed`` of each 10-minute interval (a step ending at ``t`` belongs to the interval
@@ -38,8 +39,7 @@ import numpy as np
 
 from taopdp.simulation.assignment import VTYPE_XML
 from taopdp.simulation.buses import BUS_VTYPE, BusLine, bus_additional_xml
-from taopdp.simulation.demand import trips_for_hour
-from taopdp.simulation.runner import INTERVAL, Prepared, RunConfig, prepare, sumo_options
+from taopdp.simulation.runner import INTERVAL, Prepared, RunConfig, prepare, sumo_options, write_route_file
 from taopdp.simulation.sumo_env import SimulationError, binary, import_libsumo
 
 #: Simulations started from scratch in this process (one is allowed: see LiveSession.open).
@@ -131,6 +131,7 @@ class LiveSession:
         self._track: dict[str, tuple[int, bool]] = {}
         self._held: set[str] = set()
         self._ls: ModuleType | None = None  # libsumo while a segment is open
+        self._routes = config.work_dir / "live_vehicles.rou.xml"  # the open segment's route file
         self._end = 0.0
         self._prev: list[set[str]] = []
         self._counting = False
@@ -180,18 +181,20 @@ class LiveSession:
         ls = import_libsumo()
         add = [str(self._vtype.resolve())] + ([str(self._bus_add.resolve())] if self._bus_add else [])
         tag = f"{int(begin):07d}"
+        # the segment's trips (and the route mix) as the recording run loads them: a route file, whose
+        # vehicles draw their speed factor from SUMO's route-parsing generator (the buses, added
+        # through libsumo, have no speed deviation and draw none)
+        self._routes = self.config.work_dir / f"live_vehicles_{tag}.rou.xml"
+        write_route_file(self.prep, begin, end, self._routes)
         opts = sumo_options(self.prep, begin=begin, end=end, additional=add,
                             log_file=self.config.work_dir / f"live_{tag}.log", state=state)
+        opts += ["--route-files", str(self._routes.resolve())]
         try:
             ls.start([binary("sumo")] + opts)
         except ls.TraCIException as exc:
+            self._routes.unlink(missing_ok=True)
             raise SimulationError(f"SUMO failed to start: {exc}") from None
-        self._ls, self._end, self._begin = ls, float(end), float(begin)
-        self._hour_added = -1
-        known = set(ls.route.getIDList())
-        for (o, d, k), rid in self.prep.route_ids.items():
-            if rid not in known:
-                ls.route.add(rid, list(self.prep.mix.routes[o, d][k][0]))
+        self._ls, self._end = ls, float(end)
         self._counting = end > self.t0 + 1e-6
         if self._counting:
             for e in self.edges:
@@ -236,18 +239,9 @@ class LiveSession:
             raise SimulationError("live session: no segment is open")
         if t > self._end + 1e-6:
             raise SimulationError(f"live session: cannot step to {t:g} s past the segment end {self._end:g} s")
-        cfg, prep = self.config, self.prep
         const = ls.constants.LAST_STEP_VEHICLE_ID_LIST
         now = ls.simulation.getTime()
         while now < t - 1e-6:
-            h = int(now // 3600)
-            if h != self._hour_added:  # the recording run's insertion schedule
-                lo, hi = max(self._begin, h * 3600.0), min(self._end, (h + 1) * 3600.0)
-                for trip in trips_for_hour(prep.od, prep.spec, h, cfg.seed, prep.mix):
-                    if lo <= trip.depart < hi:
-                        ls.vehicle.add(trip.id, prep.route_ids[trip.origin, trip.dest, trip.route], typeID="car",
-                                       depart=f"{trip.depart:.2f}", departLane="best", departSpeed="max")
-                self._hour_added = h
             for d in self.delays:
                 if d.uav in self._line:
                     if abs(now - d.begin) < 0.5:
@@ -283,6 +277,7 @@ class LiveSession:
         finally:
             ls.close()
             self._ls = None
+            self._routes.unlink(missing_ok=True)
 
     # -- buses -----------------------------------------------------------------------------------
 
