@@ -23,7 +23,7 @@ from taopdp.backends import get_backend
 from taopdp.backends.heuristic import GreedyBackend
 from taopdp.backends.heuristic.acceptance import ThresholdAcceptance, improving_only
 from taopdp.backends.heuristic.evaluators import Sum
-from taopdp.backends.heuristic.moves import Exchanges, Replace, TwoOpt
+from taopdp.backends.heuristic.moves import Exchanges, Replace, SegmentReplacement, TwoOpt
 from taopdp.backends.heuristic.perturbation import Ruin
 from taopdp.backends.heuristic.search import Search
 from taopdp.backends.heuristic.start import start_routes
@@ -183,6 +183,60 @@ def test_incremental_value_matches_evaluate(name):
             plan = s.plan()
             assert not form.violations(inst, plan), (plan, form.violations(inst, plan))
             assert s.value() == pytest.approx(form.evaluate(inst, plan), abs=1e-9)
+
+
+@pytest.mark.parametrize("name", list(FORMULATIONS) + list(DECLARED))
+def test_cached_segment_searches_match_fresh_ones(name):
+    """The segment replacement's cached searches return what a fresh search returns, in every
+    visited state (moves, perturbations, whole routes set back), with and without chain steps."""
+    rng = random.Random(11)
+    form = DECLARED.get(name) or get_formulation(name)
+    perturb = Ruin()
+    for trial in range(6):
+        # sparse graphs keep searches far from a move; budgets tight or loose
+        inst = random_instance(rng, 14, 2, p_edge=0.15, closed=trial % 3 == 0)
+        inst = replace(inst, uavs=tuple(replace(u, budget=(1 + trial % 2) * u.budget) for u in inst.uavs))
+        s = started(inst, form)
+        if s is None:
+            continue
+        if trial % 3 == 1:
+            s.segments.step = [rng.randint(0, 1) for _ in range(s.problem.n)]
+        saved = s.state.copy_routes()
+        for step in range(30):
+            if step % 10 == 8:
+                perturb(s, rng)
+            elif step % 10 == 9:
+                s.state.set_routes(saved)
+            else:                       # one move at a time: searches kept across each move
+                move = s.sweep(step % 10 < 4, rng, 0.5)
+                if move is not None:
+                    move.apply(s.state)
+                saved = s.state.copy_routes()
+            st, seg = s.state, s.segments
+            fresh = SegmentReplacement(s.objective, seg.dfs_cap)
+            fresh.M, fresh.span, fresh.step = seg.M, seg.span, seg.step
+            for k in range(len(st.routes)):
+                for p, q in seg.segments(st, k):
+                    for ratio, f in ((False, 1.0), (True, 1.0), (True, 1.3)):
+                        assert seg.best(st, k, p, q, ratio, -math.inf, f) == \
+                            fresh.best(st, k, p, q, ratio, -math.inf, f), (k, p, q, ratio)
+            st.watchers.remove(fresh)
+
+
+def test_cached_segment_search_rechecks_the_slack():
+    """A cached search before a move is used again only if the move left its slack in range: a
+    detour that fitted before a later detour took the slack fits no more."""
+    und = [(i, i + 1, 10.0) for i in range(9)] + [(0, 10, 6.0), (10, 1, 6.0), (7, 11, 6.0), (11, 8, 6.0)]
+    edges = tuple(Edge(f"{a}-{b}{d}", *((a, b) if d else (b, a)), ln) for a, b, ln in und for d in (0, 1))
+    net = RoadNetwork(tuple(Node(i, float(i), 0.0) for i in range(12)), edges, crs="xy")
+    weights = tuple(0.0 if max(e.tail, e.head) < 10 else 1.0 for e in edges)
+    inst = Instance("detours", net, (UAV("a", 0, 9, 1.0, 93.0),), weights)
+    s = search_for(inst, get_formulation("taop"), max_interior=1, max_span=1)
+    st, seg = s.state, s.segments
+    st.set_routes([list(range(10))])
+    assert seg.best(st, 0, 0, 1, False, -math.inf).seg == [0, 10, 1]
+    st.replace(0, 7, 8, [7, 11, 8])                   # slack 3 m -> 1 m
+    assert seg.best(st, 0, 0, 1, False, -math.inf).seg == [0, 1]    # only the edge itself
 
 
 @pytest.mark.parametrize("name", FORMULATIONS)

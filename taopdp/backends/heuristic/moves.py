@@ -73,6 +73,12 @@ class Swap:
 class SegmentReplacement:
     """Best replacement path of each route segment of at most ``span`` edges.
 
+    The replacement paths found for a segment (the search's offers, in search order) are cached
+    and priced again on later calls (:meth:`best`): a cached search stays valid while its route is
+    unchanged and no other route changes a counter it read (the routes watch the state,
+    :meth:`changed`), so a sweep recomputes only the routes a move touched and the segments of
+    other routes near it.
+
     Parameters
     ----------
     objective
@@ -90,6 +96,52 @@ class SegmentReplacement:
         #: per vertex, how much it counts towards ``M`` and ``span`` (``None``: 1 each); 0 for the
         #: inner vertices of road chains lets one move replace a whole chain
         self.step: list[int] | None = None
+        self._state: RouteState | None = None
+        #: route -> (p, q, M, span) -> (loss, offers [(g, e, path)], vertices read, lowest and
+        #: highest budget slack for which the search explores the same tree)
+        self._cache: dict[int, dict[tuple[int, int, int, int], tuple]] = {}
+        #: route -> q -> the objective's ``shift`` of its suffix ``r[q..]``
+        self._shift: dict[int, dict[int, float]] = {}
+        self._pred: list[list[int]] = []
+
+    def reset(self) -> None:
+        """Forget every cached search (all routes changed)."""
+        self._cache.clear()
+        self._shift.clear()
+
+    def changed(self, k: int, p: int, vertices: set[int]) -> None:
+        """Route ``k`` changed after its first ``p + 1`` vertices, and the counters only on
+        ``vertices`` and the pairs between them: drop route ``k``'s searches of segments beyond
+        ``r[p]`` and every search that read such a counter or route vertex (a search reads the
+        pairs out of the vertices it expanded and the vertices entered from them). The searches
+        of route ``k`` kept are checked against its new slack when used."""
+        self._shift.pop(k, None)
+        own = self._cache.get(k)
+        if own is not None:
+            for key in [key for key in own if not 0 < key[1] <= p]:
+                del own[key]
+        if not self._cache:
+            return
+        pred = self._pred
+        hit = set(vertices)
+        for v in vertices:
+            hit.update(pred[v])
+        for entries in self._cache.values():
+            gone = [key for key, ent in entries.items() if not hit.isdisjoint(ent[2])]
+            for key in gone:
+                del entries[key]
+
+    def _attach(self, state: RouteState) -> None:
+        if self._state is not None and self in self._state.watchers:
+            self._state.watchers.remove(self)
+        self._state = state
+        state.watchers.append(self)
+        self.reset()
+        pb = state.problem
+        self._pred = [[] for _ in range(pb.n)]
+        for a, out in enumerate(pb.succ):
+            for b, _, _ in out:
+                self._pred[b].append(a)
 
     def segments(self, state: RouteState, k: int):
         """``(p, q)`` of every segment of route ``k`` tried."""
@@ -119,19 +171,72 @@ class SegmentReplacement:
         """Best replacement of ``r[p..q]`` with key > ``bar``, or ``None``.
 
         ``ratio``: key = gain / extra length (only gaining moves), scaled by ``factor`` (noise);
-        else key = gain − tie·dlen.
+        else key = gain − tie·dlen. Ties go to the first path in search order.
         """
+        if state is not self._state:
+            self._attach(state)
+        entries = self._cache.get(k)
+        if entries is None:
+            entries = self._cache[k] = {}
+        ck = (p, q, self.M, self.span)
+        pb = state.problem
+        r, cum = state.routes[k], state.cum[k]
+        uav = pb.uavs[k]
+        lo = cum[q] - cum[p]
+        ent = entries.get(ck)
+        if ent is not None and not ent[3] <= uav.length_budget - (cum[-1] - lo) < ent[4]:
+            ent = None
+        if ent is None:
+            ent = entries[ck] = self._search(state, k, p, q)
+        loss, offers = ent[0], ent[1]
+        shifts = self._shift.get(k)
+        if shifts is None:
+            shifts = self._shift[k] = {}
+        dsuf = shifts.get(q)
+        if dsuf is None:
+            dsuf = shifts[q] = self.objective.shift(state, k, q)
+        inv = 1.0 / uav.speed
+        su, sv = r[p], r[q]
+        tie, eps = pb.tie, pb.eps
+        tiny = 1e-9 * uav.length_budget
+        best_key = bar                                       # key to beat
+        best_seg: tuple[float, float, float, list[int]] | None = None   # (key, gain, dl, segment)
+        if su == sv and q > p:          # whole closed tour: may collapse to the stay route
+            gain = -loss
+            key = factor * 1e18 * (1 + gain) if ratio else gain + tie * lo
+            if (not ratio or gain > eps) and key > best_key:
+                best_key, best_seg = key, (key, gain, -lo, [su])
+        for g, e, seg in offers:
+            dl = e - lo
+            gain = g - loss - dsuf * dl * inv
+            if ratio:
+                if gain <= eps:
+                    continue
+                key = factor * (gain / dl if dl > tiny else 1e18 * (1 + gain))
+            else:
+                key = gain - tie * dl
+            if key > best_key:
+                best_key = key
+                best_seg = (key, gain, dl, seg)
+        if best_seg is None:
+            return None
+        key, gain, dl, seg = best_seg
+        return Replace(key, gain, dl, k, p, q, list(seg))
+
+    def _search(self, state: RouteState, k: int, p: int, q: int) -> tuple:
+        """Depth-first search of the replacement paths of ``r[p..q]``: ``(loss, offers, vertices
+        read, lowest slack, highest slack)``, offers ``(g, e, path)`` in search order with ``g``
+        the value of the new path and ``e`` its length; any slack in ``[lowest, highest)`` gives
+        the same search tree."""
         pb, obj = state.problem, self.objective
         r, cum, rp = state.routes[k], state.cum[k], state.rp[k]
         uav = pb.uavs[k]
-        inv = 1.0 / uav.speed
         su, sv = r[p], r[q]
         lo = cum[q] - cum[p]
         slack = uav.length_budget - (cum[-1] - lo)
         pc, vc, depot = state.pc, state.vc, pb.depot
         pair_once, vertex_once = pb.sharing.pair_once, pb.sharing.vertex_once
         loss = obj.loss(state, k, p, q)
-        dsuf = obj.shift(state, k, q)
         inner, last = obj.steps(state, k, p)
         # take the old segment out of the counters
         for i in range(p, q):
@@ -141,39 +246,31 @@ class SegmentReplacement:
             vc[v] -= 1
         blocked = set(r[:p + 1])
         blocked.update(r[q:])
+        read = set(r[p:q + 1])
         dv = pb.dist_to[sv]
         arc_x, succ = pb.arc, pb.succ
-        tie, eps, M = pb.tie, pb.eps, self.M
-        best_key = bar                                       # key to beat
-        best_seg: tuple[float, float, float, list[int]] | None = None   # (key, gain, dl, segment)
+        M = self.M
+        offers: list[tuple[float, float, list[int]]] = []
         path: list[int] = []
         budget = [self.dfs_cap]
-
-        def offer(g: float, e: float) -> None:
-            nonlocal best_key, best_seg
-            dl = e - lo
-            gain = g - loss - dsuf * dl * inv
-            if ratio:
-                if gain <= eps:
-                    return
-                key = factor * (gain / dl if dl > 1e-9 * uav.length_budget else 1e18 * (1 + gain))
-            else:
-                key = gain - tie * dl
-            if key > best_key:
-                best_key = key
-                best_seg = (key, gain, dl, [su, *path, sv])
-
+        bounds = [-INF, INF]            # slack tests passed at most / failed at least
         step = self.step
 
         def expand(x: int, e: float, m: int, g: float) -> None:
             budget[0] -= 1
+            read.add(x)
             ent = arc_x[x].get(sv)
             if ent is not None and (x != su or su != sv):
                 ln, pr = ent
                 e2 = e + ln
                 c = pc[pr]
-                if e2 <= slack and not (pair_once and c):
-                    offer(last(g, pr, c, e2), e2)
+                if e2 > slack:
+                    if e2 < bounds[1]:
+                        bounds[1] = e2
+                elif not (pair_once and c):
+                    if e2 > bounds[0]:
+                        bounds[0] = e2
+                    offers.append((last(g, pr, c, e2), e2, [su, *path, sv]))
             if m >= M or budget[0] <= 0:
                 return
             for y, ln, pr in succ[x]:
@@ -182,8 +279,13 @@ class SegmentReplacement:
                 if vertex_once and vc[y] and not depot[y]:
                     continue
                 e2 = e + ln
-                if e2 + dv[y] > slack:
+                t = e2 + dv[y]
+                if t > slack:
+                    if t < bounds[1]:
+                        bounds[1] = t
                     continue
+                if t > bounds[0]:
+                    bounds[0] = t
                 c = pc[pr]
                 if pair_once and c:
                     continue
@@ -200,21 +302,13 @@ class SegmentReplacement:
                 if budget[0] <= 0:
                     return
 
-        if su == sv and q > p:          # whole closed tour: may collapse to the stay route
-            gain = -loss
-            key = factor * 1e18 * (1 + gain) if ratio else gain + tie * lo
-            if (not ratio or gain > eps) and key > best_key:
-                best_key, best_seg = key, (key, gain, -lo, [su])
         expand(su, 0.0, 0, 0.0)
         # restore the counters
         for v in interior:
             vc[v] += 1
         for i in range(p, q):
             pc[rp[i]] += 1
-        if best_seg is None:
-            return None
-        key, gain, dl, seg = best_seg
-        return Replace(key, gain, dl, k, p, q, seg)
+        return loss, offers, read, bounds[0], bounds[1]
 
 
 class DenseNodeMoves:

@@ -138,7 +138,10 @@ class RouteState:
 
     ``pc[pair]``: traversals of the pair by all routes; ``vc[v]``: routes visiting ``v``;
     ``cum[k][i]``: length flown by route ``k`` up to its ``i``-th vertex; ``rp[k][i]``: pair of its
-    ``i``-th edge.
+    ``i``-th edge. ``watchers`` (objects with ``changed(k, p, vertices)`` and ``reset()``, e.g. the
+    cache of :class:`~taopdp.backends.heuristic.moves.SegmentReplacement`) hear of every change:
+    route ``k`` changed after ``r[p]``, and the counters only on ``vertices`` and the pairs
+    between them.
     """
 
     def __init__(self, problem: Problem) -> None:
@@ -148,8 +151,18 @@ class RouteState:
         self.vc = [0] * problem.n
         self.cum: list[list[float]] = []
         self.rp: list[list[int]] = []
+        self.watchers: list = []
 
     def set_routes(self, routes: list[list[int]]) -> None:
+        """Set all routes; when the number of routes stays, only the routes that differ are
+        replaced (same counters as a rebuild)."""
+        if len(routes) == len(self.routes) and self.routes:
+            for k, r in enumerate(routes):
+                if r != self.routes[k]:
+                    self.set_route(k, list(r))
+            return
+        for w in self.watchers:
+            w.reset()
         self.routes = [list(r) for r in routes]
         self.pc = [0] * self.problem.n_pairs
         self.vc = [0] * self.problem.n
@@ -184,6 +197,11 @@ class RouteState:
         r = self.routes[k]
         self.routes[k] = r[:p] + seg + r[q + 1:]
         self.index_route(k, +1)
+        if self.watchers:
+            changed = set(r[p:q + 1])
+            changed.update(seg)
+            for w in self.watchers:
+                w.changed(k, p, changed)
 
     def set_route(self, k: int, r: list[int]) -> None:
         self.replace(k, 0, len(self.routes[k]) - 1, r)
