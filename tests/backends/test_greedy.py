@@ -223,20 +223,38 @@ def test_cached_segment_searches_match_fresh_ones(name):
             st.watchers.remove(fresh)
 
 
-def test_cached_segment_search_rechecks_the_slack():
-    """A cached search before a move is used again only if the move left its slack in range: a
-    detour that fitted before a later detour took the slack fits no more."""
+def detours(budget: float) -> Instance:
+    """A path 0 - 1 - ... - 9 (10 m edges) with detours 0 - 10 - 1 and 7 - 11 - 8 (2 m longer)."""
     und = [(i, i + 1, 10.0) for i in range(9)] + [(0, 10, 6.0), (10, 1, 6.0), (7, 11, 6.0), (11, 8, 6.0)]
     edges = tuple(Edge(f"{a}-{b}{d}", *((a, b) if d else (b, a)), ln) for a, b, ln in und for d in (0, 1))
     net = RoadNetwork(tuple(Node(i, float(i), 0.0) for i in range(12)), edges, crs="xy")
-    weights = tuple(0.0 if max(e.tail, e.head) < 10 else 1.0 for e in edges)
-    inst = Instance("detours", net, (UAV("a", 0, 9, 1.0, 93.0),), weights)
-    s = search_for(inst, get_formulation("taop"), max_interior=1, max_span=1)
+    weights = tuple(1.0 if max(e.tail, e.head) < 10 else 3.0 for e in edges)
+    return Instance("detours", net, (UAV("a", 0, 9, 1.0, budget),), weights, decay=500.0)
+
+
+def test_cached_segment_search_rechecks_the_slack():
+    """A cached search before a move is used again only if the move left its slack in range: a
+    detour that fitted before a later detour took the slack fits no more."""
+    s = search_for(detours(93.0), get_formulation("taop"), max_interior=1, max_span=1)
     st, seg = s.state, s.segments
     st.set_routes([list(range(10))])
     assert seg.best(st, 0, 0, 1, False, -math.inf).seg == [0, 10, 1]
     st.replace(0, 7, 8, [7, 11, 8])                   # slack 3 m -> 1 m
     assert seg.best(st, 0, 0, 1, False, -math.inf).seg == [0, 1]    # only the edge itself
+
+
+def test_cached_segment_search_after_a_move_is_priced_again():
+    """A cached search after a move moves with its segment and is priced at the new times."""
+    s = search_for(detours(95.0), get_formulation("taop-dp"), max_interior=1, max_span=1)
+    st, seg = s.state, s.segments
+    st.set_routes([list(range(10))])
+    before = seg.best(st, 0, 7, 8, False, -math.inf)
+    st.replace(0, 0, 1, [0, 10, 1])                   # 2 m longer before it: later arrivals
+    got = seg.best(st, 0, 8, 9, False, -math.inf)
+    fresh = SegmentReplacement(s.objective, seg.dfs_cap)
+    fresh.M, fresh.span = seg.M, seg.span
+    assert got == fresh.best(st, 0, 8, 9, False, -math.inf)
+    assert got.seg == before.seg == [7, 11, 8] and got.gain != before.gain
 
 
 @pytest.mark.parametrize("name", FORMULATIONS)

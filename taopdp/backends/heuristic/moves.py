@@ -97,8 +97,9 @@ class SegmentReplacement:
         #: inner vertices of road chains lets one move replace a whole chain
         self.step: list[int] | None = None
         self._state: RouteState | None = None
-        #: route -> (p, q, M, span) -> (loss, offers [(g, e, path)], vertices read, lowest and
-        #: highest budget slack for which the search explores the same tree)
+        #: route -> (p, q, M, span) -> (loss, offers [(g, e, path, steps)], vertices read, lowest
+        #: and highest budget slack for which the search explores the same tree, whether the
+        #: values must be priced again)
         self._cache: dict[int, dict[tuple[int, int, int, int], tuple]] = {}
         #: route -> q -> the objective's ``shift`` of its suffix ``r[q..]``
         self._shift: dict[int, dict[int, float]] = {}
@@ -109,17 +110,24 @@ class SegmentReplacement:
         self._cache.clear()
         self._shift.clear()
 
-    def changed(self, k: int, p: int, vertices: set[int]) -> None:
-        """Route ``k`` changed after its first ``p + 1`` vertices, and the counters only on
-        ``vertices`` and the pairs between them: drop route ``k``'s searches of segments beyond
-        ``r[p]`` and every search that read such a counter or route vertex (a search reads the
-        pairs out of the vertices it expanded and the vertices entered from them). The searches
-        of route ``k`` kept are checked against its new slack when used."""
+    def changed(self, k: int, p: int, q: int, n_new: int, vertices: set[int]) -> None:
+        """Route ``k`` had ``r[p..q]`` replaced by ``n_new`` vertices, and the counters changed
+        only on ``vertices`` and the pairs between them: drop route ``k``'s searches of segments
+        overlapping ``r[p+1..q-1]`` and every search that read such a counter or route vertex (a
+        search reads the pairs out of the vertices it expanded and the vertices entered from
+        them). The searches of route ``k`` kept are checked against its new slack when used;
+        those after the change move with it and have their paths priced again (the times shift)."""
         self._shift.pop(k, None)
         own = self._cache.get(k)
         if own is not None:
-            for key in [key for key in own if not 0 < key[1] <= p]:
-                del own[key]
+            shift = n_new - (q - p + 1)
+            kept = {}
+            for key, ent in own.items():
+                if 0 < key[1] <= p:
+                    kept[key] = ent
+                elif key[0] >= q and key[1] > key[0]:
+                    kept[key[0] + shift, key[1] + shift, key[2], key[3]] = (*ent[:5], True)
+            self._cache[k] = kept
         if not self._cache:
             return
         pred = self._pred
@@ -188,6 +196,8 @@ class SegmentReplacement:
             ent = None
         if ent is None:
             ent = entries[ck] = self._search(state, k, p, q)
+        elif ent[5]:
+            ent = entries[ck] = self._reprice(state, k, p, q, ent)
         loss, offers = ent[0], ent[1]
         shifts = self._shift.get(k)
         if shifts is None:
@@ -206,7 +216,7 @@ class SegmentReplacement:
             key = factor * 1e18 * (1 + gain) if ratio else gain + tie * lo
             if (not ratio or gain > eps) and key > best_key:
                 best_key, best_seg = key, (key, gain, -lo, [su])
-        for g, e, seg in offers:
+        for g, e, seg, _ in offers:
             dl = e - lo
             gain = g - loss - dsuf * dl * inv
             if ratio:
@@ -225,9 +235,10 @@ class SegmentReplacement:
 
     def _search(self, state: RouteState, k: int, p: int, q: int) -> tuple:
         """Depth-first search of the replacement paths of ``r[p..q]``: ``(loss, offers, vertices
-        read, lowest slack, highest slack)``, offers ``(g, e, path)`` in search order with ``g``
-        the value of the new path and ``e`` its length; any slack in ``[lowest, highest)`` gives
-        the same search tree."""
+        read, lowest slack, highest slack, False)``, offers ``(g, e, path, steps)`` in search
+        order with ``g`` the value of the new path, ``e`` its length and ``steps`` its
+        ``(pair, length so far)``; any slack in ``[lowest, highest)`` gives the same search
+        tree."""
         pb, obj = state.problem, self.objective
         r, cum, rp = state.routes[k], state.cum[k], state.rp[k]
         uav = pb.uavs[k]
@@ -250,8 +261,9 @@ class SegmentReplacement:
         dv = pb.dist_to[sv]
         arc_x, succ = pb.arc, pb.succ
         M = self.M
-        offers: list[tuple[float, float, list[int]]] = []
+        offers: list[tuple[float, float, list[int], tuple]] = []
         path: list[int] = []
+        trail: list[tuple[int, float]] = []
         budget = [self.dfs_cap]
         bounds = [-INF, INF]            # slack tests passed at most / failed at least
         step = self.step
@@ -270,7 +282,7 @@ class SegmentReplacement:
                 elif not (pair_once and c):
                     if e2 > bounds[0]:
                         bounds[0] = e2
-                    offers.append((last(g, pr, c, e2), e2, [su, *path, sv]))
+                    offers.append((last(g, pr, c, e2), e2, [su, *path, sv], (*trail, (pr, e2))))
             if m >= M or budget[0] <= 0:
                 return
             for y, ln, pr in succ[x]:
@@ -294,7 +306,9 @@ class SegmentReplacement:
                 vc[y] += 1
                 blocked.add(y)
                 path.append(y)
+                trail.append((pr, e2))
                 expand(y, e2, m + 1 if step is None else m + step[y], g2)
+                trail.pop()
                 path.pop()
                 blocked.discard(y)
                 vc[y] -= 1
@@ -308,7 +322,37 @@ class SegmentReplacement:
             vc[v] += 1
         for i in range(p, q):
             pc[rp[i]] += 1
-        return loss, offers, read, bounds[0], bounds[1]
+        return loss, offers, read, bounds[0], bounds[1], False
+
+    def _reprice(self, state: RouteState, k: int, p: int, q: int, ent: tuple) -> tuple:
+        """``ent`` (a search of the same segment at other times) with the loss and every path's
+        value priced again, step by step as the search prices them."""
+        obj = self.objective
+        rp, pc, vc = state.rp[k], state.pc, state.vc
+        loss = obj.loss(state, k, p, q)
+        inner, last = obj.steps(state, k, p)
+        for i in range(p, q):
+            pc[rp[i]] -= 1
+        interior = state.routes[k][p + 1:q]
+        for v in interior:
+            vc[v] -= 1
+        offers = []
+        for _, e, seg, steps in ent[1]:
+            g = 0.0
+            for y, (pr, e2) in zip(seg[1:-1], steps, strict=False):
+                g = inner(g, pr, pc[pr], y, e2)
+                pc[pr] += 1
+                vc[y] += 1
+            pr, e2 = steps[-1]
+            offers.append((last(g, pr, pc[pr], e2), e, seg, steps))
+            for y, (pr, _) in zip(seg[1:-1], steps, strict=False):
+                pc[pr] -= 1
+                vc[y] -= 1
+        for v in interior:
+            vc[v] += 1
+        for i in range(p, q):
+            pc[rp[i]] += 1
+        return loss, offers, ent[2], ent[3], ent[4], False
 
 
 class DenseNodeMoves:

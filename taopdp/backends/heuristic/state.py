@@ -138,10 +138,10 @@ class RouteState:
 
     ``pc[pair]``: traversals of the pair by all routes; ``vc[v]``: routes visiting ``v``;
     ``cum[k][i]``: length flown by route ``k`` up to its ``i``-th vertex; ``rp[k][i]``: pair of its
-    ``i``-th edge. ``watchers`` (objects with ``changed(k, p, vertices)`` and ``reset()``, e.g. the
+    ``i``-th edge. ``watchers`` (objects with ``changed(k, p, q, n, vertices)`` and ``reset()``, e.g. the
     cache of :class:`~taopdp.backends.heuristic.moves.SegmentReplacement`) hear of every change:
-    route ``k`` changed after ``r[p]``, and the counters only on ``vertices`` and the pairs
-    between them.
+    ``r[p..q]`` of route ``k`` replaced by ``n`` vertices, the counters changed only on
+    ``vertices`` and the pairs between them.
     """
 
     def __init__(self, problem: Problem) -> None:
@@ -201,7 +201,7 @@ class RouteState:
             changed = set(r[p:q + 1])
             changed.update(seg)
             for w in self.watchers:
-                w.changed(k, p, changed)
+                w.changed(k, p, q, len(seg), changed)
 
     def set_route(self, k: int, r: list[int]) -> None:
         self.replace(k, 0, len(self.routes[k]) - 1, r)
