@@ -19,6 +19,8 @@ Every evaluator prices what the moves need on a :class:`~taopdp.backends.heurist
 ``rewire(state, changes)``
     Gain of replacing whole routes at once (``changes``: UAV index -> new route; 2-opt, route
     exchanges).
+``reads_visits``
+    Whether ``loss`` or ``steps`` read how many routes visit a vertex (``state.vc``).
 ``prizes``
     For prize-only terms without time dependence, the prize list the vectorised dense moves use;
     ``None`` otherwise.
@@ -47,6 +49,7 @@ class PairProfitEval:
     time of the edge (eq. 1); ``W`` without decay (TAOP)."""
 
     prizes = None
+    reads_visits = False
 
     def __init__(self, term: PairProfit, pb: Problem) -> None:
         self.decay, self.W, self.D, self.pb = term.decay, pb.W, pb.D, pb
@@ -105,6 +108,7 @@ class RepeatedPairProfitEval:
 
     prizes = None
     time_dependent = False
+    reads_visits = False
 
     def __init__(self, term: RepeatedPairProfit, pb: Problem) -> None:
         self.W, self.pb = pb.W, pb
@@ -156,6 +160,8 @@ class VertexPrizeEval:
     worth ``p_i − (p_i / c)·a_i`` at its arrival ``a_i`` (TOP-DP). With decay this needs the
     vertex-once rule (then the route visiting a vertex is the earliest one; see
     :func:`unsupported`)."""
+
+    reads_visits = True
 
     def __init__(self, term: VertexPrize, pb: Problem) -> None:
         self.decay, self.pb, self.prize = term.decay, pb, pb.prize
@@ -237,6 +243,7 @@ class Sum:
     def __init__(self, parts: list) -> None:
         self.parts = parts
         self.time_dependent = any(e.time_dependent for e in parts)
+        self.reads_visits = any(e.reads_visits for e in parts)
 
     def value(self, state: RouteState) -> float:
         return sum(e.value(state) for e in self.parts)

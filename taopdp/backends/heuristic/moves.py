@@ -104,23 +104,26 @@ class SegmentReplacement:
         #: route -> q -> the objective's ``shift`` of its suffix ``r[q..]``
         self._shift: dict[int, dict[int, float]] = {}
         self._pred: list[list[int]] = []
+        self._reads_visits = True
 
     def reset(self) -> None:
         """Forget every cached search (all routes changed)."""
         self._cache.clear()
         self._shift.clear()
 
-    def changed(self, k: int, p: int, q: int, n_new: int, vertices: set[int]) -> None:
-        """Route ``k`` had ``r[p..q]`` replaced by ``n_new`` vertices, and the counters changed
-        only on ``vertices`` and the pairs between them: drop route ``k``'s searches of segments
-        overlapping ``r[p+1..q-1]`` and every search that read such a counter or route vertex (a
-        search reads the pairs out of the vertices it expanded and the vertices entered from
-        them). The searches of route ``k`` kept are checked against its new slack when used;
-        those after the change move with it and have their paths priced again (the times shift)."""
+    def changed(self, k: int, p: int, q: int, old: list[int], new: list[int]) -> None:
+        """Route ``k`` had ``r[p..q]`` = ``old`` replaced by ``new``: drop route ``k``'s searches
+        of segments overlapping ``r[p+1..q-1]`` and every search that read a counter or route
+        vertex that changed. A search reads the pairs out of the vertices it expanded (a changed
+        pair has both ends in ``old`` or ``new``) and, from them, whether a vertex is on its
+        route and, if the objective or the sharing rule asks, how many routes visit it (changed
+        only for vertices in one of ``old`` and ``new``). The searches of route ``k`` kept are
+        checked against its new slack when used; those after the change move with it and have
+        their paths priced again (the times shift)."""
         self._shift.pop(k, None)
         own = self._cache.get(k)
         if own is not None:
-            shift = n_new - (q - p + 1)
+            shift = len(new) - (q - p + 1)
             kept = {}
             for key, ent in own.items():
                 if 0 < key[1] <= p:
@@ -131,11 +134,14 @@ class SegmentReplacement:
         if not self._cache:
             return
         pred = self._pred
-        hit = set(vertices)
-        for v in vertices:
+        ends = set(old)
+        ends.update(new)
+        hit = set(ends)
+        for v in set(old).symmetric_difference(new):
             hit.update(pred[v])
-        for entries in self._cache.values():
-            gone = [key for key, ent in entries.items() if not hit.isdisjoint(ent[2])]
+        for j, entries in self._cache.items():
+            h = hit if j == k or self._reads_visits else ends
+            gone = [key for key, ent in entries.items() if not h.isdisjoint(ent[2])]
             for key in gone:
                 del entries[key]
 
@@ -146,6 +152,7 @@ class SegmentReplacement:
         state.watchers.append(self)
         self.reset()
         pb = state.problem
+        self._reads_visits = pb.sharing.vertex_once or getattr(self.objective, "reads_visits", True)
         self._pred = [[] for _ in range(pb.n)]
         for a, out in enumerate(pb.succ):
             for b, _, _ in out:

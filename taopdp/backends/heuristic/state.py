@@ -138,10 +138,9 @@ class RouteState:
 
     ``pc[pair]``: traversals of the pair by all routes; ``vc[v]``: routes visiting ``v``;
     ``cum[k][i]``: length flown by route ``k`` up to its ``i``-th vertex; ``rp[k][i]``: pair of its
-    ``i``-th edge. ``watchers`` (objects with ``changed(k, p, q, n, vertices)`` and ``reset()``, e.g. the
+    ``i``-th edge. ``watchers`` (objects with ``changed(k, p, q, old, new)`` and ``reset()``, e.g. the
     cache of :class:`~taopdp.backends.heuristic.moves.SegmentReplacement`) hear of every change:
-    ``r[p..q]`` of route ``k`` replaced by ``n`` vertices, the counters changed only on
-    ``vertices`` and the pairs between them.
+    ``r[p..q]`` (``old``) of route ``k`` replaced by ``new``.
     """
 
     def __init__(self, problem: Problem) -> None:
@@ -197,11 +196,8 @@ class RouteState:
         r = self.routes[k]
         self.routes[k] = r[:p] + seg + r[q + 1:]
         self.index_route(k, +1)
-        if self.watchers:
-            changed = set(r[p:q + 1])
-            changed.update(seg)
-            for w in self.watchers:
-                w.changed(k, p, q, len(seg), changed)
+        for w in self.watchers:
+            w.changed(k, p, q, r[p:q + 1], seg)
 
     def set_route(self, k: int, r: list[int]) -> None:
         self.replace(k, 0, len(self.routes[k]) - 1, r)
