@@ -393,8 +393,13 @@ class LiveSession:
         k = sum(1 for r in self._pending_stops(uav) if r < route_index)
         edge = line.edges[route_index]
         length = ls.lane.getLength(f"{edge}_0")
-        ls.vehicle.insertStop(veh, k, edge, pos=max(0.1, length - 1.0), laneIndex=0, duration=line.dwell,
-                              until=until, flags=PARKING)
+        try:
+            ls.vehicle.insertStop(veh, k, edge, pos=max(0.1, length - 1.0), laneIndex=0, duration=line.dwell,
+                                  until=until, flags=PARKING)
+        except ls.TraCIException as exc:
+            # seen with a forced bus delay whose held bus stays parked across a segment's saved state
+            raise SimulationError(f"t={ls.simulation.getTime():g} s: the bus of {uav} cannot take the new "
+                                  f"rendezvous on edge {edge}: {exc}") from None
         mine.append([route_index, until])
 
     def _pending_stops(self, uav: str) -> list[int]:
