@@ -37,7 +37,9 @@ TAOPDP = [sys.executable, "-m", "taopdp"]
 
 #: backend -> (flights, extra options); HiGHS on the strengthened model (~2 s a flight).
 CASES = {
-    "enum": (10, []),
+    # enough flights that the clean run outlasts the start-up window on an idle machine (10 enum
+    # flights finished within it, so no trial was interrupted)
+    "enum": (120, []),
     "cpsat": (3, []),
     "greedy": (3, []),
     "highs": (2, ["--model-variant", "strengthened"]),
