@@ -14,11 +14,10 @@ same on every run.
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
-from fleet_instances import ROOT, SHIPPED, fleet_instance
+from fleet_instances import SHIPPED, fleet_instance, ship
 
-from taopdp.instance import Instance, load_instance, save_instance
+from taopdp.instance import Instance, load_instance
 
 NAME = "anaheim-gv-c1800"
 #: GV lines (two UAVs each) and the decay constant c (s)
@@ -36,13 +35,7 @@ def anaheim_gv() -> Instance:
 
 
 def main() -> None:
-    inst = anaheim_gv()
-    out = SHIPPED / f"{NAME}.json"
-    save_instance(inst, out)
-    link = ROOT / "instances" / out.name
-    if not link.is_symlink():
-        link.symlink_to(Path("..") / "taopdp" / "data" / "instances" / out.name)
-    print(out.relative_to(ROOT), "|", inst.description)
+    ship(anaheim_gv())
 
 
 if __name__ == "__main__":

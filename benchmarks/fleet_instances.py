@@ -107,18 +107,22 @@ def fleet_instance(base: Instance, n_lines: int = 5, seed: int = 0) -> Instance:
                    gv_schedules=tuple(schedules))
 
 
+def ship(inst: Instance) -> None:
+    """Write ``inst`` to the package data as ``<name>.json``, link it from ``instances/``, print it."""
+    out = SHIPPED / f"{inst.name}.json"
+    save_instance(inst, out)
+    link = ROOT / "instances" / out.name
+    if not link.is_symlink():
+        link.symlink_to(Path("..") / "taopdp" / "data" / "instances" / out.name)
+    print(out.relative_to(ROOT), "|", inst.description)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     for name in ("anaheim", "chicago-sketch"):
-        inst = fleet_instance(load_instance(SHIPPED / f"{name}.json"), seed=args.seed)
-        out = SHIPPED / f"{inst.name}.json"
-        save_instance(inst, out)
-        link = ROOT / "instances" / out.name
-        if not link.is_symlink():
-            link.symlink_to(Path("..") / "taopdp" / "data" / "instances" / out.name)
-        print(out.relative_to(ROOT), "|", inst.description)
+        ship(fleet_instance(load_instance(SHIPPED / f"{name}.json"), seed=args.seed))
 
 
 if __name__ == "__main__":
