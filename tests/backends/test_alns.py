@@ -19,7 +19,7 @@ from tiny_instances import random_instance
 
 from taopdp.backends import get_backend
 from taopdp.backends.alns import AlnsBackend, operators
-from taopdp.backends.alns.adaptive import Annealing, RouletteWheel
+from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome
 from taopdp.backends.alns.backend import DENSE_REPAIRS, default_time_limit
 from taopdp.backends.alns.dense import DESTROY as DENSE_DESTROY
 from taopdp.backends.alns.dense import DenseEngine
@@ -314,3 +314,12 @@ def test_annealing_accepts_better_and_cools():
     for _ in range(60):
         acc(0.0, 0.0, rng)
     assert not acc(0.0, 1.0, rng)              # frozen: a worse plan is refused
+
+
+def test_iteration_outcome_classes():
+    # a new best counts as best even when the annealing rejects the move; otherwise acceptance decides
+    assert iteration_outcome(True, False, True) == "best"
+    assert iteration_outcome(True, True, False) == "best"
+    assert iteration_outcome(False, True, True) == "better"
+    assert iteration_outcome(False, True, False) == "accepted"
+    assert iteration_outcome(False, False, True) == "rejected"

@@ -99,3 +99,14 @@ class Annealing:
         if candidate >= current:
             return True
         return t > 0 and rng.random() < math.exp((candidate - current) / t)
+
+
+def iteration_outcome(new_best: bool, accepted: bool, improved: bool) -> str:
+    """The reward class of one ALNS iteration for :meth:`RouletteWheel.reward`: ``"best"`` (a new
+    best plan, accepted or not), else ``"better"`` (accepted and better than the current plan),
+    ``"accepted"`` or ``"rejected"``."""
+    if new_best:
+        return "best"
+    if not accepted:
+        return "rejected"
+    return "better" if improved else "accepted"

@@ -43,7 +43,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from taopdp.backends.alns import operators
-from taopdp.backends.alns.adaptive import Annealing, RouletteWheel
+from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome
 from taopdp.backends.alns.dense import DESTROY as DENSE_DESTROY
 from taopdp.backends.alns.dense import DenseEngine
 from taopdp.backends.alns.pool import RoutePool, route_valuer
@@ -225,7 +225,7 @@ class AlnsBackend(Backend):
             if pool is not None:
                 pool.add(state.routes)
             val = search.value()
-            outcome = "rejected"
+            new_best = False
             if val > best + eps:
                 ok = ok and search.improve(False, deadline - reserve)
                 val = search.value()
@@ -235,10 +235,10 @@ class AlnsBackend(Backend):
                     best, best_plan, best_routes, stale = true, plan, state.copy_routes(), 0
                     found_at = time.perf_counter() - t0
                     log.append(f"iteration {it}: {best:.6f} after {found_at:.3f} s")
-                    outcome = "best"
-            if anneal(val, cur, rng):
-                if outcome == "rejected":
-                    outcome = "better" if val > cur + eps else "accepted"
+                    new_best = True
+            accepted = anneal(val, cur, rng)
+            outcome = iteration_outcome(new_best, accepted, val > cur + eps)
+            if accepted:
                 cur = val
             else:
                 state.set_routes(saved)
@@ -323,15 +323,15 @@ class AlnsBackend(Backend):
             val = engine.value()
             if pool is not None:
                 pool.add(engine.export())
-            outcome = "rejected"
+            new_best = False
             if val > best + eps:
                 best, best_snap, stale = val, engine.snapshot(), 0
                 found_at = time.perf_counter() - t0
                 log.append(f"iteration {it}: {best:g} after {found_at:.3f} s")
-                outcome = "best"
-            if anneal(val, cur, rng):
-                if outcome == "rejected":
-                    outcome = "better" if val > cur + eps else "accepted"
+                new_best = True
+            accepted = anneal(val, cur, rng)
+            outcome = iteration_outcome(new_best, accepted, val > cur + eps)
+            if accepted:
                 cur = val
             else:
                 engine.restore(saved)
