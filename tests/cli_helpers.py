@@ -8,23 +8,25 @@ import sys
 
 from taopdp.cli import main
 
-__all__ = ["strict_loads", "taopdp"]
+__all__ = ["run_main", "strict_loads", "taopdp"]
 
 
-def taopdp(argv: list[str], capsys) -> tuple[int, str, str]:
-    """Run the console entry point in-process with ``argv``: exit code, stdout, stderr.
-
-    The code is the one a shell would see: ``SystemExit(None)`` is 0, an integer is itself,
-    a message is 1.
-    """
+def run_main(argv: list[str]) -> int:
+    """Run the console entry point in-process with ``argv`` and return the exit code a shell would
+    see: ``SystemExit(None)`` is 0, an integer is itself, a message is 1."""
     old, sys.argv = sys.argv, ["taopdp", *argv]
     try:
         main()
-        code = 0
+        return 0
     except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     finally:
         sys.argv = old
+
+
+def taopdp(argv: list[str], capsys) -> tuple[int, str, str]:
+    """:func:`run_main` with its output captured by pytest's ``capsys``: exit code, stdout, stderr."""
+    code = run_main(argv)
     out, err = capsys.readouterr()
     return code, out, err
 

@@ -13,16 +13,15 @@ import io
 import json
 import math
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import run_main
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from taopdp.cli import main
 from taopdp.instance import load_instance
 from taopdp.simulation.dataset import DatasetError, load_ground_truth, network_hash
 
@@ -36,17 +35,11 @@ SLOW = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCh
 
 
 def run_cli(argv: list[str]) -> tuple[int, str, str]:
-    """The console entry point in-process: exit code, stdout, stderr."""
-    out, err, old = io.StringIO(), io.StringIO(), sys.argv
-    sys.argv = ["taopdp", *argv]
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    finally:
-        sys.argv = old
+    """The console entry point in-process (:func:`cli_helpers.run_main`; hypothesis examples cannot
+    share pytest's ``capsys``, so the output is redirected here): exit code, stdout, stderr."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = run_main(argv)
     return code, out.getvalue(), err.getvalue()
 
 
