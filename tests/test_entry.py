@@ -33,7 +33,9 @@ def test_ctrl_c_while_loading_is_one_line_and_130():
     code = ("import sys, taopdp.entry; sys.stderr.write('ready\\n'); sys.stderr.flush(); "
             "sys.argv = ['taopdp', 'backends']; taopdp.entry.main()")
     interrupted = 0
-    for delay in (0.0, 0.02, 0.05, 0.1, 0.2):
+    # not 0: a signal sent the instant ``ready`` arrives can land in the few bytecodes of this
+    # harness between the write and ``main()`` (a traceback in ``<string>``, seen on an idle machine)
+    for delay in (0.005, 0.02, 0.05, 0.1, 0.2):
         proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True, env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
         assert proc.stderr is not None and proc.stderr.readline() == "ready\n"
