@@ -20,9 +20,10 @@ from tiny_instances import random_instance
 from taopdp.backends import get_backend
 from taopdp.backends.alns import AlnsBackend, operators
 from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome
-from taopdp.backends.alns.backend import DENSE_REPAIRS, default_time_limit
+from taopdp.backends.alns.backend import default_time_limit
 from taopdp.backends.alns.dense import DESTROY as DENSE_DESTROY
 from taopdp.backends.alns.dense import DenseEngine
+from taopdp.backends.alns.dense_search import DENSE_REPAIRS
 from taopdp.backends.alns.pool import RoutePool, route_valuer
 from taopdp.backends.alns.problem import FastProblem
 from taopdp.backends.heuristic import evaluators

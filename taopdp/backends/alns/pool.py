@@ -36,6 +36,9 @@ if TYPE_CHECKING:
 
     from taopdp.backends.heuristic.state import Problem
 
+#: most seconds kept for the pool MIP at the end (and given to each MIP), whatever the limit
+MIP_RESERVE = 0.1
+
 
 def route_valuer(objective, pb: Problem) -> Callable[[int, list[int]], float] | None:
     """``value(k, route)`` of a route flown by UAV ``k`` when the objective is a sum of per-route

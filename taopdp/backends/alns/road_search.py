@@ -1,0 +1,142 @@
+"""The ALNS of ``alns`` on road graphs and for every objective but prize-only TOP.
+
+Start with ``greedy``'s start plan and a short iterated local search
+(:mod:`taopdp.backends.heuristic`); then, until the time limit or ``patience`` iterations without a
+new best plan: draw a destroy and a repair operator by roulette wheel
+(:class:`~.adaptive.RouletteWheel`), destroy (:mod:`~.operators`), repair the touched routes,
+accept or reject by simulated annealing (:class:`~.adaptive.Annealing`), and credit both operators
+with the segment score of the outcome. A new best plan gets a full local search over all routes
+(route exchanges) and is re-evaluated with the declaration's ``evaluate`` (the source of truth).
+After ``restart`` iterations without a new best plan the search returns to the best plan and
+reheats. Every ``pool_every`` iterations, and once at the end, the set-packing MIP of
+:mod:`~.pool` recombines the pooled routes.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from typing import TYPE_CHECKING
+
+from taopdp.backends.alns import operators
+from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome
+from taopdp.backends.alns.pool import MIP_RESERVE, RoutePool, route_valuer
+from taopdp.backends.base import RawSolution
+from taopdp.backends.heuristic.acceptance import ThresholdAcceptance
+from taopdp.backends.heuristic.perturbation import Ruin
+from taopdp.backends.heuristic.search import Search, iterated_local_search
+from taopdp.plan import TerminationCondition
+
+if TYPE_CHECKING:
+    from taopdp.backends.alns.backend import AlnsBackend
+    from taopdp.formulations.base import Formulation
+
+#: repair operators: plain, mildly and strongly randomised insertion, all routes at once or one by one
+REPAIRS = tuple(operators.Repair(noise, seq) for seq in (False, True) for noise in (0.0, 0.3, 1.0))
+
+
+def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, routes: list[list[int]],
+               rng: random.Random, t0: float, limit: float) -> RawSolution:
+    """ILS start, then the ALNS on the heuristic route state with the pool MIP."""
+    deadline = t0 + limit
+    problem = search.problem
+    instance = problem.instance
+    evaluate = lambda plan: declared.evaluate(instance, plan)  # noqa: E731
+    best_plan, best, _, _ = iterated_local_search(
+        search, rng, iterations=backend.ils_rounds, patience=backend.ils_rounds,
+        deadline=min(deadline, t0 + backend.ils_share * limit), evaluate=evaluate,
+        accept=ThresholdAcceptance(), perturb=Ruin())
+    idx = {v: i for i, v in enumerate(problem.ids)}
+    search.state.set_routes([[idx[v] for v in r.vertices] for r in best_plan.routes])
+    best_routes, ok = search.state.copy_routes(), time.perf_counter() <= deadline
+    found_at = time.perf_counter() - t0
+    log = [f"start (ILS) {best:.6f} after {found_at:.3f} s"]
+    destroy, repair = operators.ROAD_DESTROY, REPAIRS
+    dwheel, rwheel = RouletteWheel(len(destroy)), RouletteWheel(len(repair))
+    anneal = Annealing(backend.start, backend.cooling)
+    anneal.reheat(best)
+    eps, state = problem.eps, search.state
+    valuer = route_valuer(search.objective, problem) if backend.pool_every else None
+    pool = RoutePool(problem, valuer) if valuer is not None else None
+    reserve = min(backend.mip_share * limit, MIP_RESERVE) if pool is not None else 0.0
+    mips = 0
+    cur = search.value()
+
+    def recombine(until: float) -> bool:
+        """Set-packing MIP over the pool; when its plan beats the best plan, the search goes
+        on from it (else it stays where it is). ``True`` if it gave a new best plan."""
+        nonlocal best, best_plan, best_routes, found_at, cur, mips
+        if pool is None or valuer is None:
+            return False
+        pool.add(state.routes)
+        got = pool.solve(state.routes, until - time.perf_counter())
+        if got is None:
+            return False
+        mips += 1
+        if got[0] <= sum(valuer(k, r) for k, r in enumerate(best_routes)) + eps:
+            return False
+        state.set_routes(got[1])
+        search.improve(False, until)
+        plan = search.plan()
+        true = evaluate(plan)
+        cur = search.value()
+        if true <= best + eps:
+            return False
+        best, best_plan, best_routes = true, plan, state.copy_routes()
+        found_at = time.perf_counter() - t0
+        log.append(f"pool MIP {mips} ({len(pool)} routes): {best:.6f} after {found_at:.3f} s")
+        return True
+
+    it = stale = 0
+    while ok and stale < backend.patience:
+        if time.perf_counter() > deadline - reserve:
+            ok = False
+            break
+        it += 1
+        stale += 1
+        if pool is not None and it % backend.pool_every == 0 and recombine(
+                min(deadline, time.perf_counter() + reserve)):
+            stale = 0
+            anneal.reheat(best)
+        d, r = dwheel.pick(rng), rwheel.pick(rng)
+        saved = state.copy_routes()
+        touched = destroy[d](search, rng)
+        if touched is None:
+            dwheel.reward(d, "rejected")
+            continue
+        ok = repair[r](search, touched, rng, deadline - reserve)
+        if pool is not None:
+            pool.add(state.routes)
+        val = search.value()
+        new_best = False
+        if val > best + eps:
+            ok = ok and search.improve(False, deadline - reserve)
+            val = search.value()
+            plan = search.plan()
+            true = evaluate(plan)
+            if true > best + eps:
+                best, best_plan, best_routes, stale = true, plan, state.copy_routes(), 0
+                found_at = time.perf_counter() - t0
+                log.append(f"iteration {it}: {best:.6f} after {found_at:.3f} s")
+                new_best = True
+        accepted = anneal(val, cur, rng)
+        outcome = iteration_outcome(new_best, accepted, val > cur + eps)
+        if accepted:
+            cur = val
+        else:
+            state.set_routes(saved)
+        dwheel.reward(d, outcome)
+        rwheel.reward(r, outcome)
+        if stale and stale % backend.restart == 0:
+            state.set_routes(best_routes)
+            cur = search.value()
+            anneal.reheat(best)
+    if pool is not None and time.perf_counter() < deadline:
+        recombine(deadline)
+    log.append(f"{it} iterations; best {best:.6f} found after {found_at:.3f} s; "
+               f"destroy weights {[round(w, 2) for w in dwheel.weights]}, "
+               f"repair weights {[round(w, 2) for w in rwheel.weights]}")
+    term = TerminationCondition.TIME_LIMIT if not ok else TerminationCondition.COMPLETED
+    return RawSolution(term, plan=best_plan, solver_objective=best, log="\n".join(log),
+                       info={"iterations": it, "time_to_best": found_at, "pool_mips": mips,
+                             "pool_routes": len(pool) if pool is not None else 0})
