@@ -21,8 +21,10 @@ Per variant: wall time of the simulation (plain: the process; recording runs: li
 close: the segment's ``wall_time_s``, which includes writing its route file) and CPU time (plain:
 the child's user + system time; recording runs: ``time.process_time`` over the same span, the
 segment's ``cpu_time_s``; libsumo runs in-process). Medians over the repeats; ratios to
-``plain``. It also checks that the three variants record the same edgeData (flow, density, speed)
-cell for cell (``tests/simulation/test_recording_insertion.py`` runs that check on a short run).
+``plain``, of the medians and of the minima (the least disturbed run of each variant: on a shared
+machine contention only ever adds CPU time). It also checks that the three variants record the
+same edgeData (flow, density, speed) cell for cell (``tests/simulation/test_recording_insertion.py``
+runs that check on a short run).
 
 Run by hand (about 3 × 3 × the cost of ``--hours`` simulated hours; 6 h is ~40 s per run on a quiet
 core)::
@@ -210,6 +212,8 @@ def compare(hours: float, repeats: int, mix: Path | None, tmp: Path) -> dict:
         "median_cpu_s": {v: round(med[v]["cpu_s"], 2) for v in VARIANTS},
         "ratio_wall_to_plain": {v: round(med[v]["wall_s"] / med["plain"]["wall_s"], 3) for v in VARIANTS[1:]},
         "ratio_cpu_to_plain": {v: round(med[v]["cpu_s"] / med["plain"]["cpu_s"], 3) for v in VARIANTS[1:]},
+        "ratio_min_cpu_to_plain": {v: round(min(x["cpu_s"] for x in runs[v])
+                                            / min(x["cpu_s"] for x in runs["plain"]), 3) for v in VARIANTS[1:]},
         "edgedata_identical_to_plain": same,
         "load_average_1min_at_end": round(os.getloadavg()[0], 2),
     }
