@@ -60,7 +60,7 @@ from taopdp.monitoring.tasks import UavTask, flight_instance, tasks_after_change
 from taopdp.plan import SolveOptions
 from taopdp.simulation.buses import DEFAULT_DWELL, bus_lines
 from taopdp.simulation.dataset import GroundTruth
-from taopdp.simulation.live import BusDelay, LiveSession
+from taopdp.simulation.live import SESSION_FORMAT, BusDelay, LiveSession
 from taopdp.simulation.runner import INTERVAL, RunConfig
 
 CHECKPOINT_FORMAT = "taopdp-live-checkpoint"
@@ -293,8 +293,8 @@ def run_live(
                         "bus_edge": line.edges[sn.route_index] if 0 <= sn.route_index < len(line.edges) else None})
             rec = FlightRecord(index=idx, leg=h, segment=segment, start_time=seg_start,
                                end_time=float(t) if change else leg_end, uavs=[x.to_dict() for x in tasks],
-                               weights=weights.tolist(), plan=plan.to_dict(), flown=flown.flown, objective=objective,
-                               solver=stats, event=event,
+                               weights=weights.tolist(), plan=plan.to_dict(), flown=flown.flown,
+                               objective=objective, solver=stats, event=event,
                                observed_edges=[inst.network.edges[e].id for e in flown.observed_edges()])
             records.append(rec)
             if on_flight:
@@ -353,7 +353,9 @@ def run_live(
     res = _driver._result(setup, state, records, solver_time, 0, t_wall)
     live: dict[str, Any] = {"predictor": {"name": pred.name, **_params(pred)}, "simulation": sim, "t0": t0,
             "buses": [ln.to_dict() for ln in line_of.values()], "changes": log["changes"],
-            "meetings": _meetings(log["legs"], line_of, session, t0, reserve, buses, period)}
+            "meetings": _meetings(log["legs"], line_of, session, t0, reserve, buses, period),
+            "let_in": [{"uav": u, "time": t - t0, "route_index": i, "vertex": line_of[u].heads[i]}
+                       for u, t, i in session.let_in]}
     live["missed"] = [m for m in live["meetings"] if m["missed"] is True]
     config = dict(res.config)
     config["dataset"] = {"live": sim}
@@ -431,6 +433,11 @@ def _meetings(legs: list[dict], line_of, session: LiveSession, t0: float, reserv
 def _restore(saved: list[dict], state: MonitoringState, records: list[FlightRecord], log: dict,
              session: LiveSession, work: Path):
     """Rebuild the run after the last checkpointed leg (nothing is re-simulated)."""
+    fmt = saved[-1]["session"].get("format")
+    if fmt != SESSION_FORMAT:
+        raise RunError(f"cannot resume the live run: its checkpoint has live-session format {fmt}, this version "
+                       f"writes {SESSION_FORMAT} (GV stops off the lane, buses let back into the traffic, "
+                       "2026-12-15); start afresh (--fresh)")
     for line in saved:
         records.extend(FlightRecord.from_dict(r) for r in line["records"])
         log["changes"].extend(line["changes"])
@@ -443,9 +450,6 @@ def _restore(saved: list[dict], state: MonitoringState, records: list[FlightReco
     state.last_time[:] = last["last_time"]
     state.last_visit[:] = last["last_visit"]
     counts = np.asarray(last["counts"], dtype=float).reshape(session.counts.shape[0], -1)
-    if "bus_speeds" not in last["session"]:
-        raise RunError("cannot resume the live run: its checkpoint was written before GV stops were off the lane "
-                       "(2026-12-15); start afresh (--fresh)")
     session.restore(last["session"], counts)
     _fill(state.setup.truth, session)
     st = work / last["state"]

@@ -15,6 +15,8 @@ steps and closes, so that a monitoring run can act between steps:
   containing ``t − 1``; the count of an interval is final once the simulation has passed its end);
 * it records every bus's arrival at and departure from the head vertex of each route edge
   (:attr:`LiveSession.passages`), and applies forced delays (a bus held at speed 0);
+* a GV bus whose stop is over but that SUMO does not let back onto the lane is let into the traffic
+  (:data:`EGRESS_WAIT`);
 * :meth:`LiveSession.close` saves the state (``--save-state.rng``, 17 digits, as the recording
   run) and closes SUMO. The session's own bookkeeping (:meth:`LiveSession.to_dict`) goes into the
   caller's checkpoint beside the state file.
@@ -53,6 +55,19 @@ MIN_SPEED = 1.0
 #: Stop flag of the GV stops: the bus waits off the lane (44 of Sioux Falls' 76 edges have one lane; a
 #: GV waiting up to a whole leg at its rendezvous would block the road behind it).
 PARKING = 1  # libsumo.constants.STOP_PARKING
+#: A parked vehicle returns to its lane only into a gap that no follower must brake for
+#: (``MSVehicleTransfer::checkInsertions`` → ``MSLane::isInsertionSuccess`` at speed 0). A GV stops at the
+#: end of the edge, at the stop line, where every red phase leaves a car standing and a queue discharges
+#: bumper to bumper: behind a queue the bus never gets back (SUMO issues #6208, #10631: no courtesy for
+#: parking egress). A GV bus whose stop has been over for EGRESS_WAIT s (its ``until`` and dwell passed)
+#: is let in: moved onto the start of its next route edge, as the bus a driver lets out of the stop to cross
+#: at the head of the queue, once its link is green and the junction and that edge's start are free.
+EGRESS_WAIT = 60.0
+#: Link states in which a let-in bus crosses: green, green without priority, major road, signal off.
+GO_STATES = frozenset("GgMO")
+#: Format of :meth:`LiveSession.to_dict` (a checkpoint of another format is not resumed: its run would not
+#: continue as it began). 2: GV stops off the lane, buses let back into the traffic (2026-12-15).
+SESSION_FORMAT = 2
 
 
 @dataclass(frozen=True)
@@ -128,6 +143,7 @@ class LiveSession:
         self.delays = tuple(delays)
         self.passages: dict[str, dict[int, list[float | None]]] = {ln.uav: {} for ln in (lines or ())}
         self.meetings: dict[str, list[list[float]]] = {}  # uav -> [[route_index, until]] of inserted stops
+        self.let_in: list[list] = []  # [uav, time, route_index] of every bus let back into the traffic
         self._track: dict[str, tuple[int, bool]] = {}
         self._held: set[str] = set()
         self._ls: ModuleType | None = None  # libsumo while a segment is open
@@ -330,6 +346,8 @@ class LiveSession:
                 continue
             idx = ls.vehicle.getRouteIndex(line.vehicle)
             stopped = bool(ls.vehicle.getStopState(line.vehicle) & 1)
+            if stopped and idx + 1 < len(line.edges):
+                self._let_in(line, idx, now)
             if self._added.get(line.uav, 0) < len(line.stops):
                 self._give_stops(line.uav, idx)
             prev = self._track.get(line.uav, (idx, False))
@@ -339,6 +357,30 @@ class LiveSession:
             if stopped and not (prev[1] and idx == prev[0]):
                 self.passages[line.uav].setdefault(idx, [now, None])
             self._track[line.uav] = (idx, stopped)
+
+    def _let_in(self, line: BusLine, idx: int, now: float) -> None:
+        """Let the bus stopped at the end of route edge ``idx`` back into the traffic if its stop has
+        been over for :data:`EGRESS_WAIT` s: onto the start of edge ``idx + 1`` once its link there is
+        green (:data:`GO_STATES`), the junction lane empty and the bus fits before the first vehicle."""
+        ls, veh = self._sumo, line.vehicle
+        stops = ls.vehicle.getStops(veh, 1)
+        if not stops:
+            return
+        s = stops[0]
+        if s.duration > 0 or now < max(s.until, s.arrival + line.dwell) + EGRESS_WAIT - 1e-6:
+            return
+        nxt = line.edges[idx + 1]
+        link = next((k for k in ls.lane.getLinks(s.lane) if ls.lane.getEdgeID(k[0]) == nxt), None)
+        if link is None or link[5] not in GO_STATES or (link[4] and ls.lane.getLastStepVehicleNumber(link[4])):
+            return
+        to = link[0]
+        length = ls.vehicle.getLength(veh)
+        room = length + ls.vehicle.getMinGap(veh)
+        ahead = ls.lane.getLastStepVehicleIDs(to)
+        if any(ls.vehicle.getLanePosition(x) - ls.vehicle.getLength(x) < room for x in ahead):
+            return
+        ls.vehicle.moveTo(veh, to, min(length, ls.lane.getLength(to)))  # ends the stop; the bus drives on
+        self.let_in.append([line.uav, now, idx])
 
     def _pass(self, uav: str, i: int, arrive: float, depart: float, was_stopped: bool) -> None:
         rec = self.passages[uav].setdefault(i, [arrive, None])
@@ -380,14 +422,21 @@ class LiveSession:
         """Make the bus of ``uav`` stop at the end of route edge ``route_index`` until ``until`` (the
         end of the flight whose rendezvous moved off the timetable). An inserted meeting stop of the
         same flight (same ``until``) is removed first; a target that is a scheduled stop needs no
-        inserted stop. Meetings of earlier flights the bus has not reached yet stay."""
+        inserted stop. Meetings of earlier flights the bus has not reached yet stay. If the bus stands
+        at that stop already (one it reached and has not left), that stop is held until ``until``: a
+        stop cannot be inserted before the one a vehicle has reached."""
         ls, line = self._sumo, self._line[uav]
         veh = line.vehicle
         scheduled = {s.route_index for s in line.stops}
         mine = self.meetings.setdefault(uav, [])
-        for m in [m for m in mine if abs(m[1] - until) < 1e-6]:
+        at, stopped = self._track.get(uav, (-1, False))
+        here = stopped and at == route_index
+        for m in [m for m in mine if abs(m[1] - until) < 1e-6 and not (here and int(m[0]) == route_index)]:
             ls.vehicle.replaceStop(veh, sorted(self._pending_stops(uav)).index(int(m[0])), "")
             mine.remove(m)
+        if here:
+            self._hold_stop(uav, route_index, until)
+            return
         if route_index in scheduled:
             return
         k = sum(1 for r in self._pending_stops(uav) if r < route_index)
@@ -397,10 +446,26 @@ class LiveSession:
             ls.vehicle.insertStop(veh, k, edge, pos=max(0.1, length - 1.0), laneIndex=0, duration=line.dwell,
                                   until=until, flags=PARKING)
         except ls.TraCIException as exc:
-            # seen with a forced bus delay whose held bus stays parked across a segment's saved state
             raise SimulationError(f"t={ls.simulation.getTime():g} s: the bus of {uav} cannot take the new "
                                   f"rendezvous on edge {edge}: {exc}") from None
         mine.append([route_index, until])
+
+    def _hold_stop(self, uav: str, route_index: int, until: float) -> None:
+        """Keep the bus at the stop it stands at (end of route edge ``route_index``) until ``until``:
+        SUMO applies ``until`` when a stop is reached, so a reached stop gets the time left as its
+        remaining duration (``setStop`` / ``setBusStop`` on the same place modify that stop)."""
+        ls, line = self._sumo, self._line[uav]
+        veh = line.vehicle
+        s = ls.vehicle.getStops(veh, 1)[0]
+        left = max(until - ls.simulation.getTime(), s.duration, 0.0)
+        if s.stoppingPlaceID:
+            ls.vehicle.setBusStop(veh, s.stoppingPlaceID, duration=left, until=until, flags=s.stopFlags)
+        else:
+            ls.vehicle.setStop(veh, line.edges[route_index], pos=s.endPos, laneIndex=int(s.lane.rsplit("_", 1)[1]),
+                               duration=left, flags=s.stopFlags, startPos=s.startPos, until=until)
+        for m in self.meetings.get(uav, []):
+            if int(m[0]) == route_index:
+                m[1] = until
 
     def _pending_stops(self, uav: str) -> list[int]:
         """Route indices of the scheduled stops the bus has not left yet."""
@@ -427,8 +492,9 @@ class LiveSession:
 
     def to_dict(self) -> dict:
         """The session's bookkeeping besides the SUMO state (for the run checkpoint)."""
-        return {"passages": {u: {str(i): v for i, v in p.items()} for u, p in self.passages.items()},
-                "meetings": self.meetings, "track": {u: list(v) for u, v in self._track.items()},
+        return {"format": SESSION_FORMAT,
+                "passages": {u: {str(i): v for i, v in p.items()} for u, p in self.passages.items()},
+                "meetings": self.meetings, "let_in": self.let_in, "track": {u: list(v) for u, v in self._track.items()},
                 "held": sorted(self._held), "complete_until": self.complete_until, "speeds": self._speeds,
                 "bus_speeds": self._bus_speeds, "added": self._added}
 
@@ -436,6 +502,7 @@ class LiveSession:
         """Undo :meth:`to_dict` (and the counts so far) after loading a state."""
         self.passages = {u: {int(i): list(v) for i, v in p.items()} for u, p in d["passages"].items()}
         self.meetings = {u: [list(m) for m in v] for u, v in d["meetings"].items()}
+        self.let_in = [list(x) for x in d["let_in"]]
         self._track = {u: (int(v[0]), bool(v[1])) for u, v in d["track"].items()}
         self._held = set(d["held"])
         self.complete_until = int(d["complete_until"])

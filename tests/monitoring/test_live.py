@@ -105,7 +105,7 @@ def test_gv_stops_are_off_the_lane(line):
     s = LiveSession.__new__(LiveSession)   # no SUMO: only the stop bookkeeping
     s._ls, s._line, s._added = Sumo(), {line.uav: line}, {line.uav: 0}
     s._add_after = {line.uav: [-1] * len(line.stops)}
-    s.passages, s.meetings = {line.uav: {}}, {}
+    s.passages, s.meetings, s._track = {line.uav: {}}, {}, {}
     s._give_stops(line.uav, 0)
     s.set_meeting(line.uav, 1, 1800.0)
     assert [c[0] for c in calls] == ["setBusStop", "setBusStop", "insertStop"]
