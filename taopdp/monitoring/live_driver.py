@@ -218,137 +218,140 @@ def run_live(
     solver_time = 0.0
     positions = setup.rendezvous(0)
     h0, prev_state = 0, None
-    if saved:
-        h0, prev_state, solver_time, positions = _restore(saved, state, records, log, session, work)
-    elif t0 > 0:  # warm-up, in segments of one period (the recording run's segments)
-        b = 0.0
-        while b < t0 - 1e-6:
-            session.open(b, b + period, prev_state)
-            session.step_to(b + period)
-            prev_state = work / f"live_state_{int(b + period):07d}.xml.gz"
-            session.close(prev_state)
-            b += period
-    sim_wall = 0.0
-    for h in range(h0, flights):
-        ts = time.perf_counter()
-        leg_end = (h + 1) * period
-        first_record, first_change = len(records), len(log["changes"])
-        observed_before = state.observed.copy()
-        session.open(t0 + h * period, t0 + leg_end, prev_state)
-        snap = _snapshots(session, buses)
-        targets = {u: pred.predict(line_of[u], h, t0 + h * period, None, snap(u)) for u in positions}
-        for u, tg in targets.items():
-            if buses:
-                session.set_meeting(u, tg.route_index, t0 + leg_end)
-        tasks = tuple(UavTask(u.id, positions[u.id], targets[u.id].vertex, u.budget, h * period) for u in inst.uavs)
-        seg_start, segment = h * period, 0
-        pending, pinned = setup.events_in_leg(h), set()
-        while True:
-            idx = len(records)
-            weights = _driver._weights(setup, state, seg_start, idx)
-            inst_h = flight_instance(setup, tasks, weights, idx)
-            plan, stats, objective = _driver._solve(setup, inst_h, idx, h, segment)
-            solver_time += float(stats.get("wall_time") or 0.0)
-            # step the simulation in lockstep, asking the predictor every check_period seconds
-            t, changed, new = seg_start, [], {}
-            until = pending[0].time if pending else leg_end  # a scripted event ends the flight there
-            while t < until - 1e-9:
-                nxt = (math.floor(t / check_period + 1e-9) + 1) * check_period
-                t = until if pred.name == "timetable" else min(until, nxt)
-                session.step_to(t0 + t)
-                if t >= until - 1e-9:
+    try:
+        if saved:
+            h0, prev_state, solver_time, positions = _restore(saved, state, records, log, session, work)
+        elif t0 > 0:  # warm-up, in segments of one period (the recording run's segments)
+            b = 0.0
+            while b < t0 - 1e-6:
+                session.open(b, b + period, prev_state)
+                session.step_to(b + period)
+                prev_state = work / f"live_state_{int(b + period):07d}.xml.gz"
+                session.close(prev_state)
+                b += period
+        sim_wall = 0.0
+        for h in range(h0, flights):
+            ts = time.perf_counter()
+            leg_end = (h + 1) * period
+            first_record, first_change = len(records), len(log["changes"])
+            observed_before = state.observed.copy()
+            session.open(t0 + h * period, t0 + leg_end, prev_state)
+            snap = _snapshots(session, buses)
+            targets = {u: pred.predict(line_of[u], h, t0 + h * period, None, snap(u)) for u in positions}
+            for u, tg in targets.items():
+                if buses:
+                    session.set_meeting(u, tg.route_index, t0 + leg_end)
+            tasks = tuple(UavTask(u.id, positions[u.id], targets[u.id].vertex, u.budget, h * period) for u in inst.uavs)
+            seg_start, segment = h * period, 0
+            pending, pinned = setup.events_in_leg(h), set()
+            while True:
+                idx = len(records)
+                weights = _driver._weights(setup, state, seg_start, idx)
+                inst_h = flight_instance(setup, tasks, weights, idx)
+                plan, stats, objective = _driver._solve(setup, inst_h, idx, h, segment)
+                solver_time += float(stats.get("wall_time") or 0.0)
+                # step the simulation in lockstep, asking the predictor every check_period seconds
+                t, changed, new = seg_start, [], {}
+                until = pending[0].time if pending else leg_end  # a scripted event ends the flight there
+                while t < until - 1e-9:
+                    nxt = (math.floor(t / check_period + 1e-9) + 1) * check_period
+                    t = until if pred.name == "timetable" else min(until, nxt)
+                    session.step_to(t0 + t)
+                    if t >= until - 1e-9:
+                        break
+                    new = {u: pred.predict(line_of[u], h, t0 + t, targets[u], snap(u)) for u in targets}
+                    changed = [u for u in targets if new[u] != targets[u] and u not in pinned]
+                    if changed:
+                        break
+                scripted = pending.pop(0) if not changed and pending else None
+                if scripted is not None:
+                    changed, new = [scripted.uav], {scripted.uav: Target(scripted.vertex, -1)}
+                change = RendezvousChange(float(t), changed[0], new[changed[0]].vertex) if changed else None
+                flown = fly(inst_h, tasks, plan, change)
+                _fill(truth, session)
+                state.observe(flown.observations)
+                event = None
+                if scripted is not None:  # as the recorded run: the GV keeps the script, no reach check
+                    assert change is not None  # the scripted event is the change
+                    event = change.to_dict()
+                    log["changes"].append({"time": float(t), "leg": h, "flight": idx, "uav": scripted.uav,
+                                           "previous": targets[scripted.uav].vertex, "predicted": scripted.vertex,
+                                           "timetable": line_of[scripted.uav].stop_of_leg(h).vertex, "scripted": True,
+                                           "applied": True})
+                    targets[scripted.uav] = new[scripted.uav]
+                    pinned.add(scripted.uav)
+                elif change is not None:
+                    event = change.to_dict()
+                    event["changes"] = []
+                    for u in changed:
+                        line, sn = line_of[u], session.snapshot(u, new[u].route_index)
+                        event["changes"].append({
+                            "uav": u, "previous": targets[u].vertex, "predicted": new[u].vertex,
+                            "timetable": line.stop_of_leg(h).vertex,
+                            "bus_route_index": sn.route_index,
+                            "bus_next_vertex": line.heads[sn.route_index] if 0 <= sn.route_index < len(line.heads)
+                            else None,
+                            "bus_edge": line.edges[sn.route_index] if 0 <= sn.route_index < len(line.edges) else None})
+                rec = FlightRecord(index=idx, leg=h, segment=segment, start_time=seg_start,
+                                   end_time=float(t) if change else leg_end, uavs=[x.to_dict() for x in tasks],
+                                   weights=weights.tolist(), plan=plan.to_dict(), flown=flown.flown,
+                                   objective=objective, solver=stats, event=event,
+                                   observed_edges=[inst.network.edges[e].id for e in flown.observed_edges()])
+                records.append(rec)
+                if on_flight:
+                    on_flight(rec, h + (change is None))
+                if change is None:
+                    arrivals = {}
+                    for x in tasks:
+                        wk = walk(inst_h, next(u for u in inst_h.uavs if u.id == x.id), plan.route(x.id))
+                        arrivals[x.id] = x.depart + wk.arrival[-1]
+                    positions = {x.id: x.end for x in tasks}
                     break
-                new = {u: pred.predict(line_of[u], h, t0 + t, targets[u], snap(u)) for u in targets}
-                changed = [u for u in targets if new[u] != targets[u] and u not in pinned]
-                if changed:
-                    break
-            scripted = pending.pop(0) if not changed and pending else None
-            if scripted is not None:
-                changed, new = [scripted.uav], {scripted.uav: Target(scripted.vertex, -1)}
-            change = RendezvousChange(float(t), changed[0], new[changed[0]].vertex) if changed else None
-            flown = fly(inst_h, tasks, plan, change)
-            _fill(truth, session)
-            state.observe(flown.observations)
-            event = None
-            if scripted is not None:  # as the recorded run: the GV keeps the script, no reach check
-                assert change is not None  # the scripted event is the change
-                event = change.to_dict()
-                log["changes"].append({"time": float(t), "leg": h, "flight": idx, "uav": scripted.uav,
-                                       "previous": targets[scripted.uav].vertex, "predicted": scripted.vertex,
-                                       "timetable": line_of[scripted.uav].stop_of_leg(h).vertex, "scripted": True,
-                                       "applied": True})
-                targets[scripted.uav] = new[scripted.uav]
-                pinned.add(scripted.uav)
-            elif change is not None:
-                event = change.to_dict()
-                event["changes"] = []
-                for u in changed:
-                    line, sn = line_of[u], session.snapshot(u, new[u].route_index)
-                    event["changes"].append({
-                        "uav": u, "previous": targets[u].vertex, "predicted": new[u].vertex,
-                        "timetable": line.stop_of_leg(h).vertex,
-                        "bus_route_index": sn.route_index,
-                        "bus_next_vertex": line.heads[sn.route_index] if 0 <= sn.route_index < len(line.heads)
-                        else None,
-                        "bus_edge": line.edges[sn.route_index] if 0 <= sn.route_index < len(line.edges) else None})
-            rec = FlightRecord(index=idx, leg=h, segment=segment, start_time=seg_start,
-                               end_time=float(t) if change else leg_end, uavs=[x.to_dict() for x in tasks],
-                               weights=weights.tolist(), plan=plan.to_dict(), flown=flown.flown,
-                               objective=objective, solver=stats, event=event,
-                               observed_edges=[inst.network.edges[e].id for e in flown.observed_edges()])
-            records.append(rec)
-            if on_flight:
-                on_flight(rec, h + (change is None))
-            if change is None:
-                arrivals = {}
-                for x in tasks:
-                    wk = walk(inst_h, next(u for u in inst_h.uavs if u.id == x.id), plan.route(x.id))
-                    arrivals[x.id] = x.depart + wk.arrival[-1]
-                positions = {x.id: x.end for x in tasks}
-                break
-            assert event is not None  # set above whenever change is not None
-            # rerouting (paper: the flown part is a flight; every UAV re-plans with the remaining budget)
-            new_tasks = list(tasks_after_change(setup, tasks, flown.restarts, change, h))
-            if scripted is not None:
+                assert event is not None  # set above whenever change is not None
+                # rerouting (paper: the flown part is a flight; every UAV re-plans with the remaining budget)
+                new_tasks = list(tasks_after_change(setup, tasks, flown.restarts, change, h))
+                if scripted is not None:
+                    tasks = tuple(new_tasks)
+                    seg_start, segment = float(t), segment + 1
+                    continue
+                for k, x in enumerate(new_tasks):
+                    if x.id in changed and x.id != change.uav:
+                        new_tasks[k] = replace(x, end=new[x.id].vertex)
+                for k, x in enumerate(new_tasks):
+                    ev = next(c for c in event["changes"] if c["uav"] == x.id) if x.id in changed else None
+                    if ev is None:
+                        continue
+                    reach = _reachable(inst, x.id, x.start, x.end, x.budget)
+                    ev["applied"] = reach
+                    if not reach:  # out of reach: the UAV keeps its rendezvous
+                        new_tasks[k] = replace(x, end=tasks[k].end)
+                        targets[x.id] = new[x.id]
+                    else:
+                        targets[x.id] = new[x.id]
+                        if buses:
+                            session.set_meeting(x.id, new[x.id].route_index, t0 + leg_end)
+                    log["changes"].append({"time": float(t), "leg": h, "flight": idx, **ev})
                 tasks = tuple(new_tasks)
                 seg_start, segment = float(t), segment + 1
-                continue
-            for k, x in enumerate(new_tasks):
-                if x.id in changed and x.id != change.uav:
-                    new_tasks[k] = replace(x, end=new[x.id].vertex)
-            for k, x in enumerate(new_tasks):
-                ev = next(c for c in event["changes"] if c["uav"] == x.id) if x.id in changed else None
-                if ev is None:
-                    continue
-                reach = _reachable(inst, x.id, x.start, x.end, x.budget)
-                ev["applied"] = reach
-                if not reach:  # out of reach: the UAV keeps its rendezvous
-                    new_tasks[k] = replace(x, end=tasks[k].end)
-                    targets[x.id] = new[x.id]
-                else:
-                    targets[x.id] = new[x.id]
-                    if buses:
-                        session.set_meeting(x.id, new[x.id].route_index, t0 + leg_end)
-                log["changes"].append({"time": float(t), "leg": h, "flight": idx, **ev})
-            tasks = tuple(new_tasks)
-            seg_start, segment = float(t), segment + 1
-        _fill(truth, session)
-        prev_state = work / f"live_state_{int(t0 + leg_end):07d}.xml.gz"
-        session.close(prev_state)
-        leg = {"leg": h, "end": leg_end, "targets": {u: tg.to_dict() for u, tg in targets.items()},
-               "uav_ends": {x.id: x.end for x in tasks}, "uav_arrival": arrivals}
-        log["legs"].append(leg)
-        sim_wall += time.perf_counter() - ts
-        if store is not None:
-            new_obs = np.flatnonzero(state.observed & ~observed_before).tolist()
-            store.append({
-                "leg": h, "records": [r.to_dict() for r in records[first_record:]],
-                "changes": log["changes"][first_change:], "leg_info": leg,
-                "counts": session.counts[:, : session.complete_until].tolist(),
-                "observed": new_obs, "ever": state.ever.tolist(), "last_value": state.last_value.tolist(),
-                "last_time": state.last_time.tolist(), "last_visit": state.last_visit.tolist(),
-                "session": session.to_dict(), "state": prev_state.name, "solver_time": solver_time,
-                "positions": positions})
+            _fill(truth, session)
+            prev_state = work / f"live_state_{int(t0 + leg_end):07d}.xml.gz"
+            session.close(prev_state)
+            leg = {"leg": h, "end": leg_end, "targets": {u: tg.to_dict() for u, tg in targets.items()},
+                   "uav_ends": {x.id: x.end for x in tasks}, "uav_arrival": arrivals}
+            log["legs"].append(leg)
+            sim_wall += time.perf_counter() - ts
+            if store is not None:
+                new_obs = np.flatnonzero(state.observed & ~observed_before).tolist()
+                store.append({
+                    "leg": h, "records": [r.to_dict() for r in records[first_record:]],
+                    "changes": log["changes"][first_change:], "leg_info": leg,
+                    "counts": session.counts[:, : session.complete_until].tolist(),
+                    "observed": new_obs, "ever": state.ever.tolist(), "last_value": state.last_value.tolist(),
+                    "last_time": state.last_time.tolist(), "last_visit": state.last_visit.tolist(),
+                    "session": session.to_dict(), "state": prev_state.name, "solver_time": solver_time,
+                    "positions": positions})
+    finally:  # also when a leg raises: SUMO closed, the segment's route file removed
+        session.close(None)
     truth[:, :] = session.counts[:, : truth.shape[1]]
     res = _driver._result(setup, state, records, solver_time, 0, t_wall)
     live: dict[str, Any] = {"predictor": {"name": pred.name, **_params(pred)}, "simulation": sim, "t0": t0,

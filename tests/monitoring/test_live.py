@@ -234,6 +234,7 @@ def test_forced_delay_reroutes_and_meets_and_resume_is_exact(tmp_path):
     assert tt["live"]["changes"] == []
     # interrupt (in leg 1) and resume, each in a new process
     assert _live("interrupt", tmp_path)["checkpoint_lines"] == 2     # header + leg 0
+    assert not list((tmp_path / "work").glob("live_vehicles_*.rou.xml"))  # the raising leg's SUMO was closed
     assert _live("resume", tmp_path)["run"] == live
 
 
