@@ -62,7 +62,10 @@ PARKING = 1  # libsumo.constants.STOP_PARKING
 #: parking egress). A GV bus whose stop has been over for EGRESS_WAIT s (its ``until`` and dwell passed)
 #: is let in: moved onto the start of its next route edge, as the bus a driver lets out of the stop to cross
 #: at the head of the queue, once its link is green and the junction and that edge's start are free.
-EGRESS_WAIT = 60.0
+#: 120 s is longer than a signal cycle of the Sioux Falls network (about 100 s): SUMO's own egress had a
+#: whole cycle to find a gap (in the 24-h daily runs without forced delays every bus had left its stop
+#: edge within 79 s of the stop's end, so those runs are unchanged).
+EGRESS_WAIT = 120.0
 #: Link states in which a let-in bus crosses: green, green without priority, major road, signal off.
 GO_STATES = frozenset("GgMO")
 #: Format of :meth:`LiveSession.to_dict` (a checkpoint of another format is not resumed: its run would not
