@@ -1,8 +1,11 @@
 """Heuristic backend ``alns``: adaptive large neighbourhood search with route recombination.
 
 Road graphs and every objective but prize-only TOP (:func:`~.road_search.solve_road`): start with
-``greedy``'s start plan, best-ratio construction, local search and a short iterated local search
-(:mod:`taopdp.backends.heuristic`). Then, until the time limit or ``patience`` iterations without
+``greedy``'s start plan, best-ratio construction and local search (and ``ils_rounds`` rounds of
+iterated local search, :mod:`taopdp.backends.heuristic`). When the objective is a sum of route
+values, each route is then replaced in turn by its best route against the others (the labelling of
+``bnp`` at zero duals, :mod:`~.reopt`), and column generation over the route pool feeds a
+set-packing MIP (:mod:`~.pool`). Then, until the time limit or ``patience`` iterations without
 a new best plan: draw a destroy and a repair operator by roulette wheel
 (:class:`~.adaptive.RouletteWheel`), destroy (:mod:`~.operators`), repair the touched routes,
 accept or reject by simulated annealing (:class:`~.adaptive.Annealing`), and credit both
@@ -88,7 +91,7 @@ class AlnsBackend(Backend):
 
     def __init__(self, patience: int = 1500, restart: int = 150, start: float = 0.02,
                  cooling: float = 0.99, max_interior: int | None = None, max_span: int | None = None,
-                 ils_rounds: int = 30, ils_share: float = 0.4, pool_every: int = 50,
+                 ils_rounds: int = 10, ils_share: float = 0.4, pool_every: int = 50,
                  mip_share: float = 0.1) -> None:
         self.patience, self.restart = patience, restart
         self.pool_every, self.mip_share = pool_every, mip_share
@@ -97,7 +100,7 @@ class AlnsBackend(Backend):
         self.max_interior, self.max_span = max_interior, max_span
 
     def version(self) -> str:
-        return "1"
+        return "2"
 
     def settings(self) -> dict:
         return {"patience": self.patience, "restart": self.restart, "start": self.start,

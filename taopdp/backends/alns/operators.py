@@ -31,6 +31,7 @@ segments of the touched routes near their new parts.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import pairwise
 from typing import TYPE_CHECKING
@@ -50,6 +51,8 @@ MARGIN = 2
 
 #: what a destroy operator touched: route -> vertices of its new part (``None``: the whole route)
 Touched = dict[int, set[int] | None]
+#: a destroy operator: changes the routes of the search, returns what it touched (``None``: nothing)
+Destroy = Callable[["Search", "random.Random"], Touched | None]
 
 
 def _banned(state: RouteState, k: int, p: int, q: int) -> tuple[set[int], set[int]]:

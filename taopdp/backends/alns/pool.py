@@ -90,10 +90,30 @@ class RoutePool:
     def add(self, routes: list[list[int]]) -> None:
         """Pool every route of the plan ``routes`` (one per UAV) not pooled yet."""
         for k, r in enumerate(routes):
-            g = self.cls[k]
-            key = tuple(r)
-            if key not in self.routes[g]:
-                self.routes[g][key] = self.value(k, r)
+            self.offer(k, r)
+
+    def offer(self, k: int, r: list[int]) -> bool:
+        """Pool route ``r`` of UAV ``k`` (budget-feasible, elementary, within the sharing rule
+        on its own) if not pooled yet; ``True`` if it was new."""
+        pool = self.routes[self.cls[k]]
+        key = tuple(r)
+        if key in pool:
+            return False
+        pool[key] = self.value(k, r)
+        return True
+
+    def duals(self, routes: list[list[int]], time_limit: float
+              ) -> list[tuple[float, dict[int, float], dict[int, float]]] | None:
+        """Per UAV: the convexity dual of its class and the pair and vertex duals of the LP
+        relaxation of the set packing over the pool (with the plan ``routes``); ``None`` if the
+        LP is not solved within ``time_limit`` seconds."""
+        lp, _ = self._master(routes)
+        lp.h.setOptionValue("time_limit", max(time_limit, 0.01))
+        ok, _, _, y = lp.solve_lp()
+        if not ok:
+            return None
+        sigma, pair_dual, vertex_dual, _ = lp.duals(y)
+        return [(sigma[g], pair_dual, vertex_dual) for g in self.cls]
 
     def _master(self, routes: list[list[int]]) -> tuple[Master, list[Column]]:
         """The set-packing model over the pool (the best :attr:`cap` routes per class and the

@@ -20,10 +20,12 @@ from taopdp.backends.heuristic.state import Problem
 
 class FastProblem(Problem):
     """:class:`~taopdp.backends.heuristic.state.Problem` with vectorised all-pairs lengths and
-    ``chain_step[v]`` = 0 for chain vertices, 1 otherwise."""
+    ``chain_step[v]`` = 0 for chain vertices, 1 otherwise; ``data`` is the solve's
+    :class:`~taopdp.backends.problem.ProblemData`."""
 
     def __init__(self, data) -> None:
         super().__init__(data)
+        self.data = data
         nbrs: list[set[int]] = [set() for _ in range(self.n)]
         for a, out in enumerate(self.succ):
             for b, _, _ in out:

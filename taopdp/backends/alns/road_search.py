@@ -21,6 +21,8 @@ from typing import TYPE_CHECKING
 from taopdp.backends.alns import operators
 from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome
 from taopdp.backends.alns.pool import MIP_RESERVE, RoutePool, route_valuer
+from taopdp.backends.alns.problem import FastProblem
+from taopdp.backends.alns.reopt import Reoptimise, Restart, descend, generate, route_optimiser
 from taopdp.backends.base import RawSolution
 from taopdp.backends.heuristic.acceptance import ThresholdAcceptance
 from taopdp.backends.heuristic.perturbation import Ruin
@@ -31,6 +33,14 @@ if TYPE_CHECKING:
     from taopdp.backends.alns.backend import AlnsBackend
     from taopdp.formulations.base import Formulation
 
+#: share of the time limit one exact single-route labelling may take (:mod:`~.reopt`)
+EXACT_SHARE = 0.1
+#: :class:`~.reopt.Reoptimise` operators: (routes reset first, best routes drawn from)
+REOPTIMISE = ((0, 3), (1, 1))
+#: column generation at the start: most rounds, and the share of the time limit they may take
+CG_ROUNDS, CG_SHARE = 8, 0.5
+#: best routes each route of a :class:`~.reopt.Restart` is drawn from
+RESTART_CHOICE = 3
 #: repair operators: plain, mildly and strongly randomised insertion, all routes at once or one by one
 REPAIRS = tuple(operators.Repair(noise, seq) for seq in (False, True) for noise in (0.0, 0.3, 1.0))
 
@@ -51,8 +61,8 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
     best_routes, ok = search.state.copy_routes(), time.perf_counter() <= deadline
     found_at = time.perf_counter() - t0
     log = [f"start (ILS) {best:.6f} after {found_at:.3f} s"]
-    destroy, repair = operators.ROAD_DESTROY, REPAIRS
-    dwheel, rwheel = RouletteWheel(len(destroy)), RouletteWheel(len(repair))
+    destroy: tuple[operators.Destroy, ...] = operators.ROAD_DESTROY
+    repair = REPAIRS
     anneal = Annealing(backend.start, backend.cooling)
     anneal.reheat(best)
     eps, state = problem.eps, search.state
@@ -60,15 +70,34 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
     pool = RoutePool(problem, valuer) if valuer is not None else None
     reserve = min(backend.mip_share * limit, MIP_RESERVE) if pool is not None else 0.0
     mips = 0
+    opt = (route_optimiser(problem.data, problem, EXACT_SHARE * limit)
+           if pool is not None and isinstance(problem, FastProblem) else None)
+    if opt is not None and pool is not None:
+        pool.add(state.routes)
+        if descend(search, opt, pool, deadline - reserve):
+            plan = search.plan()
+            true = evaluate(plan)
+            if true > best + eps:
+                best, best_plan, best_routes = true, plan, state.copy_routes()
+                found_at = time.perf_counter() - t0
+                log.append(f"route re-optimisation {best:.6f} after {found_at:.3f} s")
+            else:
+                state.set_routes(best_routes)
+        destroy += (*(Reoptimise(opt, pool, drop, choice, deadline - reserve) for drop, choice in REOPTIMISE),
+                    Restart(opt, pool, routes, RESTART_CHOICE, deadline - reserve))
+    dwheel, rwheel = RouletteWheel(len(destroy)), RouletteWheel(len(repair))
     cur = search.value()
 
-    def recombine(until: float) -> bool:
-        """Set-packing MIP over the pool; when its plan beats the best plan, the search goes
-        on from it (else it stays where it is). ``True`` if it gave a new best plan."""
+    def recombine(until: float, rounds: int, cg_until: float) -> bool:
+        """``rounds`` rounds of column generation (until ``cg_until``), then the set-packing MIP
+        over the pool (until ``until``); when its plan beats the best plan, the search goes on
+        from it (else it stays where it is). ``True`` if it gave a new best plan."""
         nonlocal best, best_plan, best_routes, found_at, cur, mips
         if pool is None or valuer is None:
             return False
         pool.add(state.routes)
+        if opt is not None:
+            generate(pool, opt, state.routes, rounds, cg_until)
         got = pool.solve(state.routes, until - time.perf_counter())
         if got is None:
             return False
@@ -87,6 +116,10 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
         log.append(f"pool MIP {mips} ({len(pool)} routes): {best:.6f} after {found_at:.3f} s")
         return True
 
+    if opt is not None and pool is not None:
+        cg_until = min(deadline - reserve, time.perf_counter() + CG_SHARE * limit)
+        recombine(min(deadline, cg_until + reserve), CG_ROUNDS, cg_until)
+        log.append(f"column generation: {len(pool)} routes after {time.perf_counter() - t0:.3f} s")
     it = stale = 0
     while ok and stale < backend.patience:
         if time.perf_counter() > deadline - reserve:
@@ -95,7 +128,7 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
         it += 1
         stale += 1
         if pool is not None and it % backend.pool_every == 0 and recombine(
-                min(deadline, time.perf_counter() + reserve)):
+                min(deadline, time.perf_counter() + reserve), 1, deadline - reserve):
             stale = 0
             anneal.reheat(best)
         d, r = dwheel.pick(rng), rwheel.pick(rng)
@@ -114,6 +147,11 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
             val = search.value()
             plan = search.plan()
             true = evaluate(plan)
+            if true > best + eps and opt is not None and pool is not None \
+                    and descend(search, opt, pool, deadline - reserve):
+                val = search.value()
+                plan = search.plan()
+                true = evaluate(plan)
             if true > best + eps:
                 best, best_plan, best_routes, stale = true, plan, state.copy_routes(), 0
                 found_at = time.perf_counter() - t0
@@ -132,7 +170,7 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
             cur = search.value()
             anneal.reheat(best)
     if pool is not None and time.perf_counter() < deadline:
-        recombine(deadline)
+        recombine(deadline, 0, deadline)
     log.append(f"{it} iterations; best {best:.6f} found after {found_at:.3f} s; "
                f"destroy weights {[round(w, 2) for w in dwheel.weights]}, "
                f"repair weights {[round(w, 2) for w in rwheel.weights]}")

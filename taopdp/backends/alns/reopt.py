@@ -1,0 +1,273 @@
+"""Single-route re-optimisation: the best routes of one UAV with the other routes fixed.
+
+With every route but route ``k`` fixed, the best route ``k`` is an elementary ``s_k → e_k`` path
+within the budget (eqs. 7, 8) that avoids what the others hold under the sharing rule (eq. 5 for
+pairs, vertex-once for vertices) and maximises the declaration's terms. That is the pricing problem
+of ``bnp`` at zero duals, with the arcs the other routes block closed
+(:class:`~taopdp.backends.bnp.pricing.Pricer`, Boussier, Feillet & Gendreau 2007): the labelling
+returns the best such paths, exactly (``width=None``; elementary by DSSR) or heuristically (at most
+``width`` labels per vertex on elementary paths).
+
+Only for objectives whose terms the pricing network compiles
+(:data:`~taopdp.backends.bnp.network.COMPILERS`: pair profits and vertex prizes, with or without
+decay); :func:`route_optimiser` returns ``None`` otherwise.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from taopdp.backends.bnp.network import COMPILERS, PricingNetwork
+from taopdp.backends.bnp.pricing import RC_EPS, OutOfTime, Pricer
+
+if TYPE_CHECKING:
+    from taopdp.backends.bnp.completion import CompletionBound
+
+if TYPE_CHECKING:
+    import random
+
+    from taopdp.backends.alns.operators import Touched
+    from taopdp.backends.alns.pool import RoutePool
+    from taopdp.backends.heuristic.search import Search
+    from taopdp.backends.heuristic.state import Problem, RouteState
+    from taopdp.backends.problem import ProblemData
+
+#: labels per vertex of the heuristic labelling (bnp's first heuristic width)
+WIDTH = 3
+
+
+class _ZeroDualPricer(Pricer):
+    """:class:`~taopdp.backends.bnp.pricing.Pricer` whose completion bound is built once, at zero
+    duals with no arc closed: closing arcs, and the set-packing duals (``≥ 0``, so arc values only
+    fall), lower what a route can collect, so it stays a valid bound at every call (half the
+    labelling time on Anaheim was its rebuild)."""
+
+    _bound: CompletionBound | None = None
+
+    def completion(self, alpha: list[float], banned: frozenset[int]) -> CompletionBound:
+        if self._bound is None:
+            self._bound = super().completion(alpha, frozenset())
+        return self._bound
+
+
+class RouteOptimiser:
+    """Labelling of one UAV's best routes against the other routes of a route state.
+
+    Parameters
+    ----------
+    data
+        The solve's problem data (pricing networks per UAV).
+    pb
+        The heuristic's static problem (compact vertex and pair indices).
+    """
+
+    def __init__(self, data: ProblemData, pb: Problem, exact_cap: float) -> None:
+        self.pb, self.exact_cap = pb, exact_cap
+        #: whether the exact labelling still runs (until one run outlasts ``exact_cap``)
+        self.exact = exact_cap > 0
+        idx = {v: i for i, v in enumerate(pb.ids)}
+        pair_once = pb.sharing.pair_once
+        self.nets: list[PricingNetwork] = []
+        self.pricers: list[Pricer] = []
+        #: per UAV and arc: its compact pair and compact head vertex
+        self.arc_pair: list[np.ndarray] = []
+        self.arc_head: list[np.ndarray] = []
+        self.arc_vertex: list[list[int]] = []
+        shared: dict[tuple, tuple[PricingNetwork, Pricer]] = {}
+        for b in data.uavs:
+            u = b.uav
+            key = (u.start, u.end, u.speed, u.budget)
+            if key not in shared:
+                net = PricingNetwork.build(data, b)
+                shared[key] = (net, _ZeroDualPricer(net, pair_once, group_by_pair=pair_once))
+            net, pricer = shared[key]
+            self.nets.append(net)
+            self.pricers.append(pricer)
+            self.arc_pair.append(np.array([data.pair_index[e] for e in net.edge], dtype=np.int64))
+            self.arc_vertex.append([idx[h] for h in net.head])
+            self.arc_head.append(np.array(self.arc_vertex[-1], dtype=np.int64))
+
+    def banned(self, state: RouteState, k: int) -> frozenset[int]:
+        """Arcs of UAV ``k`` that the other routes block (their pairs under PAIR_ONCE, their
+        non-depot vertices under VERTEX_ONCE)."""
+        pb = self.pb
+        others = [r for j, r in enumerate(state.routes) if j != k]
+        mask = np.zeros(len(self.arc_pair[k]), dtype=bool)
+        if pb.sharing.pair_once:
+            pairs = [pr for j, rp in enumerate(state.rp) if j != k for pr in rp]
+            if pairs:
+                mask |= np.isin(self.arc_pair[k], pairs)
+        if pb.sharing.vertex_once:
+            verts = [v for r in others for v in r if not pb.depot[v]]
+            if verts:
+                mask |= np.isin(self.arc_head[k], verts)
+        return frozenset(np.flatnonzero(mask).tolist())
+
+    def best_routes(self, state: RouteState, k: int, deadline: float, columns: int = 30) -> list[list[int]]:
+        """Up to ``2·columns`` best routes of UAV ``k`` (compact vertex lists, best first) that
+        fit the other routes of ``state`` and the search's budget; ``[]`` when none has a
+        positive value or the deadline passes (see :meth:`priced`)."""
+        return self.priced(k, self.nets[k].value, 0.0, self.banned(state, k), deadline, columns)
+
+    def reduced_routes(self, k: int, duals: tuple[float, dict[int, float], dict[int, float]],
+                       deadline: float, columns: int = 30) -> list[list[int]]:
+        """Routes of UAV ``k`` of positive reduced profit at the set-packing duals ``duals``
+        (its convexity dual, pair duals, vertex duals; :meth:`~.pool.RoutePool.duals`), no arc
+        closed: the column generation step of ``bnp`` (Boussier, Feillet & Gendreau 2007)."""
+        sigma, pair_dual, vertex_dual = duals
+        pairs, heads = self.arc_pair[k].tolist(), self.arc_vertex[k]
+        alpha = [v - pair_dual.get(p, 0.0) - vertex_dual.get(h, 0.0)
+                 for v, p, h in zip(self.nets[k].value, pairs, heads, strict=True)]
+        return self.priced(k, alpha, sigma, frozenset(), deadline, columns, first=True)
+
+    def priced(self, k: int, alpha: list[float], sigma: float, banned: frozenset[int], deadline: float,
+               columns: int, first: bool = False) -> list[list[int]]:
+        """The routes of UAV ``k`` of reduced profit above ``sigma`` at arc values ``alpha``
+        (at most the pricing's), arcs ``banned`` closed, within the search's budget, best first.
+
+        The heuristic labelling (:data:`WIDTH` labels per vertex, elementary paths) always runs;
+        the exact one as well (with ``first``: only when the heuristic one found nothing) while
+        it ends within ``exact_cap`` seconds: the first time it does not switches it off for
+        good. The exact labelling is ``bnp``'s ng-route relaxation with DSSR, whose columns are
+        the elementary paths among the best relaxed ones; without ``first`` it runs again (the
+        ng-sets grown) until its best column is worth its bound on every elementary route."""
+        pb = self.pb
+        u = pb.uavs[k]
+        pricer = self.pricers[k]
+        found: dict[tuple[int, ...], float] = {}
+        for width in (WIDTH, None):
+            if width is None and (not self.exact or (first and found)):
+                break
+            until = deadline if width is not None else min(deadline, time.perf_counter() + self.exact_cap)
+            try:
+                while True:
+                    got = pricer.price(alpha, sigma, banned, until, width, max_columns=columns)
+                    for arcs, rc in got.columns:
+                        found[arcs] = rc
+                    # exact: again (the ng-sets grew) until the best elementary route is proven
+                    if width is not None or first or not got.columns or got.columns[0][1] >= got.best - RC_EPS:
+                        break
+            except OutOfTime:
+                if width is None:
+                    self.exact = False
+                break
+        verts = self.arc_vertex[k]
+        out = []
+        for arcs in sorted(found, key=lambda a: -found[a]):
+            r = [u.start, *(verts[a] for a in arcs)]
+            if pb.length(r) <= u.length_budget:
+                out.append(r)
+        return out
+
+def route_optimiser(data: ProblemData, pb: Problem, exact_cap: float) -> RouteOptimiser | None:
+    """A :class:`RouteOptimiser` when the pricing network compiles every term of the
+    declaration, else ``None``."""
+    if not all(type(t) in COMPILERS for t in data.declaration.objective):
+        return None
+    return RouteOptimiser(data, pb, exact_cap)
+
+
+def generate(pool: RoutePool, opt: RouteOptimiser, routes: list[list[int]], rounds: int,
+             deadline: float) -> int:
+    """Column generation over the pool: up to ``rounds`` rounds of the LP duals of the set
+    packing (:meth:`~.pool.RoutePool.duals`), then per UAV the routes of positive reduced profit
+    (:meth:`RouteOptimiser.reduced_routes`) pooled; stops when a round adds none. Returns how
+    many routes were added."""
+    added = 0
+    for _ in range(rounds):
+        if time.perf_counter() > deadline:
+            break
+        duals = pool.duals(routes, deadline - time.perf_counter())
+        if duals is None:
+            break
+        new = sum(pool.offer(k, r) for k, d in enumerate(duals) for r in opt.reduced_routes(k, d, deadline))
+        if not new:
+            break
+        added += new
+    return added
+
+
+def descend(search: Search, opt: RouteOptimiser, pool: RoutePool, deadline: float) -> bool:
+    """Block coordinate ascent: each route in turn replaced by its best route against the others
+    (:meth:`RouteOptimiser.best_routes`, every route found pooled), then the local search of
+    ``search``, until a pass over all routes gains nothing; ``True`` if anything was gained."""
+    state, pb, value = search.state, search.problem, pool.value
+    gained = False
+    while time.perf_counter() < deadline:
+        better = False
+        for k in range(len(state.routes)):
+            cols = opt.best_routes(state, k, deadline)
+            for r in cols:
+                pool.offer(k, r)
+            if cols and value(k, cols[0]) > value(k, state.routes[k]) + pb.eps:
+                state.set_route(k, cols[0])
+                better = True
+        if not better:
+            break
+        gained = True
+        search.improve(False, deadline)
+    return gained
+
+
+@dataclass(frozen=True)
+class Reoptimise:
+    """Destroy-and-rebuild operator: ``drop`` random routes reset to shortest start–end paths
+    (their pairs and vertices freed), then a random route and the dropped ones, in random order,
+    each replaced by one of its ``choice`` best routes against the others (drawn at random)."""
+
+    opt: RouteOptimiser
+    pool: RoutePool
+    drop: int
+    choice: int
+    deadline: float
+
+    def __call__(self, search: Search, rng: random.Random) -> Touched | None:
+        state = search.state
+        m = len(state.routes)
+        drop = rng.sample(range(m), min(self.drop, m - 1))
+        saved = state.copy_routes()
+        for j in drop:
+            if not state.reset_to_shortest(j):
+                state.set_routes(saved)
+                return None
+        rest = [k for k in range(m) if k not in drop]
+        order = [rng.choice(rest), *drop]
+        rng.shuffle(order)
+        for k in order:
+            cols = self.opt.best_routes(state, k, self.deadline)
+            for r in cols:
+                self.pool.offer(k, r)
+            if cols:
+                state.set_route(k, cols[rng.randrange(min(self.choice, len(cols)))])
+        return dict.fromkeys(order)
+
+
+@dataclass(frozen=True)
+class Restart:
+    """A randomised restart (GRASP, Feo & Resende 1995) as a destroy-and-rebuild operator: every
+    route back to the start plan, then in random order each replaced by one of its ``choice``
+    best routes against the others, then :func:`descend`. Leaves nothing to repair."""
+
+    opt: RouteOptimiser
+    pool: RoutePool
+    start: list[list[int]]
+    choice: int
+    deadline: float
+
+    def __call__(self, search: Search, rng: random.Random) -> Touched | None:
+        state = search.state
+        state.set_routes(self.start)
+        order = list(range(len(state.routes)))
+        rng.shuffle(order)
+        for k in order:
+            cols = self.opt.best_routes(state, k, self.deadline)
+            for r in cols:
+                self.pool.offer(k, r)
+            if cols:
+                state.set_route(k, cols[rng.randrange(min(self.choice, len(cols)))])
+        descend(search, self.opt, self.pool, self.deadline)
+        return {}
