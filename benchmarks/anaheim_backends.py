@@ -9,14 +9,17 @@ policy to ``DIR/policy.txt``.
 
 ``compare``: every recorded flight solved by each backend of ``--backends`` with seed 0 and its
 default options (what the experiment grid uses; ``bnp`` and ``cpsat`` with ``--exact-limit``
-seconds). Printed per flight and backend: objective, termination, bound and wall time; then one
+seconds; ``NAME:SECONDS``, e.g. ``alns:5``, gives that entry its own time limit, so one run compares
+several limits of a backend). Printed per flight and backend: objective, termination, bound and wall time; then one
 Markdown row per backend with the gap to the best known value of the flight (the best objective
-of all backends, or the proven optimum), how many flights are within 1 % of it, the gap to the
+of all backends and of the earlier ``compare`` outputs given with ``--known``, or the proven
+optimum), how many flights are within 1 % of it, the gap to the
 best proven bound (an upper bound on the distance to the optimum) and the wall time per flight.
 Run from the checkout::
 
     .venv/bin/python benchmarks/anaheim_backends.py record /tmp/an/ours --flights 10
     .venv/bin/python benchmarks/anaheim_backends.py compare /tmp/an/ours --backends bnp greedy alns
+    .venv/bin/python benchmarks/anaheim_backends.py compare /tmp/an/ours --backends alns alns:5 alns:10
 
 Timings on a shared machine are noisy; compare backends within one run.
 """
@@ -25,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import statistics
 from pathlib import Path
 from typing import Any
@@ -71,8 +75,41 @@ def record(out: Path, dataset: str, policy: str, flights: int, backend: str) -> 
     print(f"{len(rec.calls)} flights of {policy} ({dataset}, flown by {backend}) in {out}")
 
 
-def compare(folder: Path, backends: list[str], exact_limit: float) -> list[str]:
-    """Solve every recorded flight with every backend; Markdown rows of the comparison."""
+def backend_limit(entry: str, exact_limit: float) -> tuple[str, float | None]:
+    """Backend name and time limit of a ``--backends`` entry ``NAME`` or ``NAME:SECONDS``.
+
+    Without ``:SECONDS`` the exact backends get ``exact_limit`` and the others their default
+    (``None``), as in the grid.
+    """
+    name, sep, secs = entry.partition(":")
+    if sep and not name.startswith("pyomo"):
+        try:
+            limit = float(secs)
+        except ValueError:
+            raise SystemExit(f"error: --backends: time limit of {entry!r} is not a number") from None
+        if not limit > 0:
+            raise SystemExit(f"error: --backends: time limit of {entry!r} must be positive")
+        return name, limit
+    return entry, exact_limit if entry in EXACT else None
+
+
+def known_values(outputs: list[Path]) -> dict[str, float]:
+    """Best objective per flight in earlier ``compare`` outputs (lines ``flight-KK: NAME VALUE (...``)."""
+    best: dict[str, float] = {}
+    for path in outputs:
+        for line in path.read_text().splitlines():
+            m = re.match(r"(flight-\d+): \S+\s+(\S+) \(", line)
+            if m and math.isfinite(value := float(m.group(2))):
+                best[m.group(1)] = max(best.get(m.group(1), -math.inf), value)
+    return best
+
+
+def compare(folder: Path, backends: list[str], exact_limit: float,
+            known: dict[str, float] | None = None) -> list[str]:
+    """Solve every recorded flight with every backend entry; Markdown rows of the comparison.
+
+    ``known``: best objectives of earlier runs per flight name, candidates for the best known value.
+    """
     pol = get_policy(folder.joinpath("policy.txt").read_text().strip())
     form = get_formulation(pol.formulation, **pol.formulation_params())
     files = sorted(folder.glob("flight-*.json"))
@@ -80,16 +117,21 @@ def compare(folder: Path, backends: list[str], exact_limit: float) -> list[str]:
     for f in files:
         inst = load_instance(f)
         for name in backends:
-            limit = exact_limit if name in EXACT else None
-            r = get_backend(name).solve(inst, form, SolveOptions(seed=0, threads=1, time_limit=limit))
+            backend, limit = backend_limit(name, exact_limit)
+            r = get_backend(backend).solve(inst, form, SolveOptions(seed=0, threads=1, time_limit=limit))
             res[name].append(r)
             print(f"{f.stem}: {name:6s} {r.objective if r.objective is not None else float('nan'):.6f} "
                   f"({r.termination.value}, bound {r.bound}) in {r.wall_time:.2f} s", flush=True)
-    best = [max((res[b][k].objective or -math.inf) for b in backends) for k in range(len(files))]
+    known = known or {}
+    best = [max(max((res[b][k].objective or -math.inf) for b in backends), known.get(f.stem, -math.inf))
+            for k, f in enumerate(files)]
+    from_known = sum(known.get(f.stem, -math.inf) > max((res[b][k].objective or -math.inf) for b in backends)
+                     for k, f in enumerate(files))
     bound = [min((r.bound for b in backends if (r := res[b][k]).bound is not None and math.isfinite(r.bound)),
                  default=math.inf) for k in range(len(files))]
     proven = sum(any(res[b][k].termination.value == "optimal" for b in backends) for k in range(len(files)))
-    rows = [f"{form.name}, {len(files)} flights of {pol.name} ({folder}); optimum proven on {proven}", "",
+    rows = [f"{form.name}, {len(files)} flights of {pol.name} ({folder}); optimum proven on {proven}; "
+            f"best known from an earlier run (--known) on {from_known}", "",
             "| backend | mean gap to best known | worst | flights within 1 % of best known "
             "| mean gap to best bound | mean time / flight (s) | worst time (s) |",
             "|---|---|---|---|---|---|---|"]
@@ -116,13 +158,16 @@ def main(argv: list[str] | None = None) -> None:
     rec.add_argument("--driver-backend", default="greedy", help="backend that flies the recorded run")
     cmp_ = sub.add_parser("compare", help="solve the recorded flights with each backend")
     cmp_.add_argument("folder", type=Path)
-    cmp_.add_argument("--backends", nargs="+", default=["bnp", "greedy", "alns"])
+    cmp_.add_argument("--backends", nargs="+", default=["bnp", "greedy", "alns"],
+                      help="backends, NAME or NAME:SECONDS (that time limit)")
+    cmp_.add_argument("--known", nargs="*", type=Path, default=[],
+                      help="earlier compare outputs whose objectives count as best known values")
     cmp_.add_argument("--exact-limit", type=float, default=60.0, help="time limit of bnp/cpsat/highs (s)")
     args = ap.parse_args(argv)
     if args.cmd == "record":
         record(args.folder, args.dataset, args.policy, args.flights, args.driver_backend)
     else:
-        print("\n".join(compare(args.folder, args.backends, args.exact_limit)))
+        print("\n".join(compare(args.folder, args.backends, args.exact_limit, known_values(args.known))))
 
 
 if __name__ == "__main__":
