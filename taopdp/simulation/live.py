@@ -364,7 +364,17 @@ class LiveSession:
     def _let_in(self, line: BusLine, idx: int, now: float) -> None:
         """Let the bus stopped at the end of route edge ``idx`` back into the traffic if its stop has
         been over for :data:`EGRESS_WAIT` s: onto the start of edge ``idx + 1`` once its link there is
-        green (:data:`GO_STATES`), the junction lane empty and the bus fits before the first vehicle."""
+        green (:data:`GO_STATES`), the junction lane empty and the bus fits before the first vehicle.
+        A bus held by a forced delay stays."""
+        if line.uav in self._held:
+            return
+        # a lower bound of the stop's end from the session's bookkeeping (cheap: asked every step; the
+        # arrival is recorded the step after SUMO's, and a held stop's until only grows)
+        arrived = self.passages[line.uav].get(idx, [None])[0]
+        untils = [s.until for s in line.stops if s.route_index == idx]
+        untils += [m[1] for m in self.meetings.get(line.uav, []) if int(m[0]) == idx]
+        if arrived is None or now < max(arrived - 1.0 + line.dwell, min(untils, default=0.0)) + EGRESS_WAIT - 1e-6:
+            return
         ls, veh = self._sumo, line.vehicle
         stops = ls.vehicle.getStops(veh, 1)
         if not stops:

@@ -103,7 +103,7 @@ def _session(line, sumo, *, at, stopped, meetings=()):
     s.passages = {line.uav: {at: [100.0, None]}}
     s.meetings = {line.uav: [list(m) for m in meetings]}
     s._track = {line.uav: (at, stopped)}
-    s.let_in = []
+    s.let_in, s._held = [], set()
     return s
 
 
@@ -152,9 +152,10 @@ def test_bus_whose_stop_is_over_is_let_into_the_traffic(line):
         return [("other_0", False, False, False, ":x_1_0", "G", "l", 10.0),
                 (nxt, True, True, False, ":x_0_0", state, "s", 20.0)]
 
-    def attempt(now, *, state="G", ahead=(), **stop):
+    def attempt(now, *, state="G", ahead=(), held=(), **stop):
         sumo = FakeSumo(now, _stop(line, i, until=end, **stop), links=link(state), ahead=ahead)
         s = _session(line, sumo, at=i, stopped=True)
+        s._held = set(held)
         s._let_in(line, i, now)
         return sumo.calls, s.let_in
 
@@ -165,6 +166,7 @@ def test_bus_whose_stop_is_over_is_let_into_the_traffic(line):
     assert attempt(end + EGRESS_WAIT, ahead=[("car", 19.0)]) == ([], [])  # a car's back at 14 m < 14.5 m
     assert attempt(end + EGRESS_WAIT, ahead=[("car", 20.0)])[0] == [("moveTo", nxt, 12.0)]
     assert attempt(end + EGRESS_WAIT, duration=3.0) == ([], [])         # SUMO still holds the stop
+    assert attempt(end + EGRESS_WAIT, held=[line.uav]) == ([], [])      # a forced delay holds the bus
 
 
 def test_checkpoint_of_an_older_session_format_is_refused():
@@ -177,7 +179,7 @@ def test_checkpoint_of_an_older_session_format_is_refused():
 
 def test_session_checkpoint_has_the_format(line):
     s = _session(line, FakeSumo(0.0, None), at=0, stopped=False)
-    s._held, s.complete_until, s._speeds, s._bus_speeds = set(), 0, [], {}
+    s.complete_until, s._speeds, s._bus_speeds = 0, [], {}
     assert s.to_dict()["format"] == SESSION_FORMAT and s.to_dict()["let_in"] == []
 
 
