@@ -21,6 +21,15 @@ Run from the checkout::
     .venv/bin/python benchmarks/anaheim_backends.py compare /tmp/an/ours --backends bnp greedy alns
     .venv/bin/python benchmarks/anaheim_backends.py compare /tmp/an/ours --backends alns alns:5 alns:10
 
+``study``: an experiment grid (``taopdp experiment``'s spec, with ``--seeds`` to reduce it) whose
+solves all get ``--time-limit`` seconds. The grid itself passes no time limit (``execute_run``
+calls ``run_policy`` with the backend's default options), so this runs the same grid, cache and
+outputs with a ``run_fn`` that does; the cache (``OUTPUT/cache``) is resumable like the grid's.
+Its run keys do not hold the time limit: keep it apart from the caches of default-limit grids::
+
+    nice -n 5 .venv/bin/python benchmarks/anaheim_backends.py study experiments/anaheim-static.toml \
+        --time-limit 10 --seeds 0,1 -o results/anaheim-static-alns10s
+
 Timings on a shared machine are noisy; compare backends within one run.
 """
 
@@ -147,6 +156,66 @@ def compare(folder: Path, backends: list[str], exact_limit: float,
     return rows
 
 
+def execute_limited(instance: Instance, gt: Any, run: Any, key: str = "", *, time_limit: float) -> dict[str, Any]:
+    """``taopdp.experiments.grid.execute_run`` with ``time_limit`` seconds for every solve of the run."""
+    import os
+    import socket
+    from dataclasses import asdict
+
+    from taopdp.experiments.grid import ROW_FORMAT
+
+    res = run_policy(instance, gt, run.policy, flights=run.flights, start=run.start, coverage=run.coverage,
+                     seed=run.seed, backend=run.backend, policy_params=run.params_dict() or None,
+                     options=SolveOptions(seed=run.seed, threads=1, time_limit=time_limit))
+    return {
+        "format": ROW_FORMAT, "version": 1, "key": key,
+        "run": asdict(run) | {"policy_params": run.params_dict()},
+        "time_limit": time_limit,
+        "mae": float(res.mae), "solver_time": float(res.solver_time), "wall_time": float(res.wall_time),
+        "driver_time": float(res.driver_time),
+        "observed_fraction": float(res.observed.mean()) if res.observed.size else 0.0,
+        "n_flights_flown": len(res.flights),
+        "mae_flight": [None if m is None or not math.isfinite(m) else float(m) for m in res.mae_flight],
+        "mae_interval": [float(x) for x in res.mae_interval],
+        "mae_edge": [float(x) for x in res.mae_edge],
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+    }
+
+
+def study(spec_path: Path, time_limit: float, out: Path, seeds: str | None, workers: int) -> None:
+    """Run the grid of ``spec_path`` (optionally with other seeds) at ``time_limit`` s per solve into ``out``."""
+    import functools
+    import time
+
+    from taopdp.experiments.grid import run_grid
+    from taopdp.experiments.outputs import write_grid_outputs
+    from taopdp.experiments.spec import load_spec
+    from taopdp.library import resolve
+
+    spec = load_spec(spec_path)
+    spec = spec.with_overrides(name=out.name, seeds=tuple(int(s) for s in seeds.split(",")) if seeds else None,
+                               description=f"{spec.description}; every solve {time_limit:g} s "
+                                           "(benchmarks/anaheim_backends.py study)")
+    instance = load_instance(resolve(spec.instance))
+    gt = dataset_from_spec(spec.dataset, instance)
+    t0 = time.perf_counter()
+
+    def progress(row: dict[str, Any], done: int, total: int) -> None:
+        r = row["run"]
+        print(f"[{done}/{total}] {time.perf_counter() - t0:.0f} s: {r['scenario']} {r['policy']} "
+              f"{100 * r['coverage']:g} % seed {r['seed']}: MAE {row['mae']:.3f} ({row['wall_time']:.1f} s)",
+              flush=True)
+
+    result = run_grid(spec.runs(), instance, gt, cache_dir=out / "cache", workers=workers, on_result=progress,
+                      run_fn=functools.partial(execute_limited, time_limit=time_limit))
+    if result.failures:
+        raise SystemExit(f"error: {len(result.failures)} runs failed, first: {result.failures[0][1]}")
+    paths = write_grid_outputs(result, out, spec)
+    print(f"{len(result.runs)} runs ({result.executed} executed, {result.cached} cached) in "
+          f"{time.perf_counter() - t0:.0f} s on {result.workers} workers; outputs in {out} "
+          f"({len(paths)} files)")
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -163,8 +232,16 @@ def main(argv: list[str] | None = None) -> None:
     cmp_.add_argument("--known", nargs="*", type=Path, default=[],
                       help="earlier compare outputs whose objectives count as best known values")
     cmp_.add_argument("--exact-limit", type=float, default=60.0, help="time limit of bnp/cpsat/highs (s)")
+    st = sub.add_parser("study", help="an experiment grid with a time limit for every solve")
+    st.add_argument("spec", type=Path, help="grid spec (TOML), e.g. experiments/anaheim-static.toml")
+    st.add_argument("--time-limit", type=float, required=True, help="seconds per solve")
+    st.add_argument("-o", "--output", type=Path, required=True, help="output directory (cache in OUTPUT/cache)")
+    st.add_argument("--seeds", help="comma list of coverage seeds instead of the spec's")
+    st.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
-    if args.cmd == "record":
+    if args.cmd == "study":
+        study(args.spec, args.time_limit, args.output, args.seeds, args.workers)
+    elif args.cmd == "record":
         record(args.folder, args.dataset, args.policy, args.flights, args.driver_backend)
     else:
         print("\n".join(compare(args.folder, args.backends, args.exact_limit, known_values(args.known))))
