@@ -28,7 +28,7 @@ outputs with a ``run_fn`` that does; the cache (``OUTPUT/cache``) is resumable l
 Its run keys do not hold the time limit: keep it apart from the caches of default-limit grids::
 
     nice -n 5 .venv/bin/python benchmarks/anaheim_backends.py study experiments/anaheim-static.toml \
-        --time-limit 10 --seeds 0,1 -o results/anaheim-static-alns10s
+        --time-limit 10 --policy-limit otop-rv=30 --seeds 0 --extra-seeds 0:1 -o results/anaheim-static-alns10s
 
 Timings on a shared machine are noisy; compare backends within one run.
 """
@@ -156,8 +156,11 @@ def compare(folder: Path, backends: list[str], exact_limit: float,
     return rows
 
 
-def execute_limited(instance: Instance, gt: Any, run: Any, key: str = "", *, time_limit: float) -> dict[str, Any]:
-    """``taopdp.experiments.grid.execute_run`` with ``time_limit`` seconds for every solve of the run."""
+def execute_limited(instance: Instance, gt: Any, run: Any, key: str = "", *, time_limit: float,
+                    policy_limits: dict[str, float] | None = None) -> dict[str, Any]:
+    """``taopdp.experiments.grid.execute_run`` with ``time_limit`` seconds for every solve of the run
+    (``policy_limits[run.policy]`` if given)."""
+    time_limit = (policy_limits or {}).get(run.policy, time_limit)
     import os
     import socket
     from dataclasses import asdict
@@ -182,8 +185,13 @@ def execute_limited(instance: Instance, gt: Any, run: Any, key: str = "", *, tim
     }
 
 
-def study(spec_path: Path, time_limit: float, out: Path, seeds: str | None, workers: int) -> None:
-    """Run the grid of ``spec_path`` (optionally with other seeds) at ``time_limit`` s per solve into ``out``."""
+def study(spec_path: Path, time_limit: float, out: Path, seeds: str | None, workers: int,
+          policy_limits: dict[str, float], extra: tuple[float, tuple[int, ...]] | None = None) -> None:
+    """Run the grid of ``spec_path`` (optionally with other seeds) at ``time_limit`` s per solve into ``out``.
+
+    ``policy_limits``: other limits for some policies; ``extra = (coverage, seeds)``: the runs of
+    these further seeds at that coverage (a fraction) are added to the grid.
+    """
     import functools
     import time
 
@@ -193,9 +201,14 @@ def study(spec_path: Path, time_limit: float, out: Path, seeds: str | None, work
     from taopdp.library import resolve
 
     spec = load_spec(spec_path)
+    limits = f"every solve {time_limit:g} s" + "".join(f", {p} {t:g} s" for p, t in policy_limits.items())
+    added = f"; seeds {list(extra[1])} added at {100 * extra[0]:g} %" if extra else ""
     spec = spec.with_overrides(name=out.name, seeds=tuple(int(s) for s in seeds.split(",")) if seeds else None,
-                               description=f"{spec.description}; every solve {time_limit:g} s "
+                               description=f"{spec.description}; {limits}{added} "
                                            "(benchmarks/anaheim_backends.py study)")
+    runs = spec.runs()
+    if extra:
+        runs += [r for r in spec.with_overrides(seeds=extra[1]).runs() if r.coverage == extra[0]]
     instance = load_instance(resolve(spec.instance))
     gt = dataset_from_spec(spec.dataset, instance)
     t0 = time.perf_counter()
@@ -206,8 +219,9 @@ def study(spec_path: Path, time_limit: float, out: Path, seeds: str | None, work
               f"{100 * r['coverage']:g} % seed {r['seed']}: MAE {row['mae']:.3f} ({row['wall_time']:.1f} s)",
               flush=True)
 
-    result = run_grid(spec.runs(), instance, gt, cache_dir=out / "cache", workers=workers, on_result=progress,
-                      run_fn=functools.partial(execute_limited, time_limit=time_limit))
+    result = run_grid(runs, instance, gt, cache_dir=out / "cache", workers=workers, on_result=progress,
+                      run_fn=functools.partial(execute_limited, time_limit=time_limit,
+                                               policy_limits=policy_limits))
     if result.failures:
         raise SystemExit(f"error: {len(result.failures)} runs failed, first: {result.failures[0][1]}")
     paths = write_grid_outputs(result, out, spec)
@@ -238,9 +252,19 @@ def main(argv: list[str] | None = None) -> None:
     st.add_argument("-o", "--output", type=Path, required=True, help="output directory (cache in OUTPUT/cache)")
     st.add_argument("--seeds", help="comma list of coverage seeds instead of the spec's")
     st.add_argument("--workers", type=int, default=2)
+    st.add_argument("--policy-limit", action="append", default=[], metavar="POLICY=SECONDS",
+                    help="another time limit for one policy (repeatable)")
+    st.add_argument("--extra-seeds", metavar="COVERAGE:SEEDS",
+                    help="add the runs of these seeds at one coverage (percent), e.g. 0:1,2")
     args = ap.parse_args(argv)
     if args.cmd == "study":
-        study(args.spec, args.time_limit, args.output, args.seeds, args.workers)
+        try:
+            policy_limits = {p: float(t) for p, _, t in (e.partition("=") for e in args.policy_limit)}
+            cov, _, more = args.extra_seeds.partition(":") if args.extra_seeds else ("", "", "")
+            extra = (float(cov) / 100, tuple(int(x) for x in more.split(","))) if args.extra_seeds else None
+        except ValueError as exc:
+            raise SystemExit(f"error: --policy-limit / --extra-seeds: {exc}") from None
+        study(args.spec, args.time_limit, args.output, args.seeds, args.workers, policy_limits, extra)
     elif args.cmd == "record":
         record(args.folder, args.dataset, args.policy, args.flights, args.driver_backend)
     else:
