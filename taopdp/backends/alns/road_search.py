@@ -39,6 +39,8 @@ EXACT_SHARE = 0.1
 REOPTIMISE = ((0, 3), (1, 1))
 #: column generation at the start: most rounds, and the share of the time limit they may take
 CG_ROUNDS, CG_SHARE = 8, 0.5
+#: randomised restarts after the column generation: most restarts, share of the time limit
+RESTARTS, RESTART_SHARE = 8, 0.25
 #: best routes each route of a :class:`~.reopt.Restart` is drawn from
 RESTART_CHOICE = 3
 #: repair operators: plain, mildly and strongly randomised insertion, all routes at once or one by one
@@ -120,6 +122,21 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
         cg_until = min(deadline - reserve, time.perf_counter() + CG_SHARE * limit)
         recombine(min(deadline, cg_until + reserve), CG_ROUNDS, cg_until)
         log.append(f"column generation: {len(pool)} routes after {time.perf_counter() - t0:.3f} s")
+    if opt is not None and pool is not None and RESTART_SHARE > 0:
+        until = min(deadline - reserve, time.perf_counter() + RESTART_SHARE * limit)
+        grasp, restarts = Restart(opt, pool, routes, RESTART_CHOICE, until), 0
+        while restarts < RESTARTS and time.perf_counter() < until:
+            grasp(search, rng)
+            restarts += 1
+            if search.value() > best + eps:
+                plan = search.plan()
+                true = evaluate(plan)
+                if true > best + eps:
+                    best, best_plan, best_routes = true, plan, state.copy_routes()
+                    found_at = time.perf_counter() - t0
+                    log.append(f"restart {restarts}: {best:.6f} after {found_at:.3f} s")
+        state.set_routes(best_routes)
+        cur = search.value()
     it = stale = 0
     while ok and stale < backend.patience:
         if time.perf_counter() > deadline - reserve:
