@@ -1,15 +1,21 @@
 """The ALNS of ``alns`` on road graphs and for every objective but prize-only TOP.
 
 Start with ``greedy``'s start plan and a short iterated local search
-(:mod:`taopdp.backends.heuristic`); then, until the time limit or ``patience`` iterations without a
+(:mod:`taopdp.backends.heuristic`). When the objective is a sum of route values (the pool of
+:mod:`~.pool` exists) and ``bnp``'s pricing network compiles its terms (:mod:`~.reopt`): block
+coordinate ascent (each route replaced by its best route against the others, then local search),
+column generation over the pool and the set-packing MIP (:data:`CG_ROUNDS` rounds, at most
+:data:`CG_SHARE` of the time limit), then up to :data:`RESTARTS` randomised restarts (GRASP);
+every route they build is pooled. Then, until the time limit or ``patience`` iterations without a
 new best plan: draw a destroy and a repair operator by roulette wheel
-(:class:`~.adaptive.RouletteWheel`), destroy (:mod:`~.operators`), repair the touched routes,
-accept or reject by simulated annealing (:class:`~.adaptive.Annealing`), and credit both operators
-with the segment score of the outcome. A new best plan gets a full local search over all routes
-(route exchanges) and is re-evaluated with the declaration's ``evaluate`` (the source of truth).
-After ``restart`` iterations without a new best plan the search returns to the best plan and
-reheats. Every ``pool_every`` iterations, and once at the end, the set-packing MIP of
-:mod:`~.pool` recombines the pooled routes.
+(:class:`~.adaptive.RouletteWheel`; the destroy operators of :mod:`~.operators` and the
+destroy-and-rebuild ones of :mod:`~.reopt`), destroy, repair the touched routes, accept or reject
+by simulated annealing (:class:`~.adaptive.Annealing`), and credit both operators with the segment
+score of the outcome. A new best plan gets a full local search over all routes (route exchanges)
+and the coordinate ascent, and is re-evaluated with the declaration's ``evaluate`` (the source of
+truth). After ``restart`` iterations without a new best plan the search returns to the best plan
+and reheats. Every ``pool_every`` iterations (after one more round of column generation), and once
+at the end, the set-packing MIP recombines the pooled routes.
 """
 
 from __future__ import annotations
@@ -49,7 +55,8 @@ REPAIRS = tuple(operators.Repair(noise, seq) for seq in (False, True) for noise 
 
 def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, routes: list[list[int]],
                rng: random.Random, t0: float, limit: float) -> RawSolution:
-    """ILS start, then the ALNS on the heuristic route state with the pool MIP."""
+    """ILS start, coordinate ascent, column generation and restarts, then the ALNS on the
+    heuristic route state with the pool MIP."""
     deadline = t0 + limit
     problem = search.problem
     instance = problem.instance
