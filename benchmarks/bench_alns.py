@@ -34,18 +34,18 @@ CHAO = ROOT / "data" / "benchmarks" / "top_chao1996"
 #: the default sample: every 15th instance of the sorted set
 CHAO_SAMPLE_STEP = 15
 
-#: taop-dp reference values: proven optima (Sioux by enum; Anaheim by the strengthened MILP,
-#: Chicago-Sketch by enum) or the best known (Berlin: strengthened MILP incumbent at 120 s);
-#: None: no reference yet
+#: taop-dp reference values: proven optima (Sioux with 2-4 UAVs by enum; Anaheim by the
+#: strengthened MILP, Chicago-Sketch by enum, chicago-sketch-fleet10 by bnp) or the best known
+#: (Berlin: strengthened MILP incumbent at 120 s); None: no reference yet
 REFERENCE: dict[str, tuple[float | None, str]] = {
     "sioux": (19.822474, "optimum (enum)"),
-    "sioux-3": (None, "enum, this run"),
-    "sioux-4": (None, "enum, this run"),
+    "sioux-3": (25.172387, "optimum (enum)"),
+    "sioux-4": (27.825891, "optimum (enum, bnp)"),
     "anaheim": (29.423624, "optimum (strengthened MILP)"),
     "berlin-friedrichshain": (110.33, "best known (MILP incumbent)"),
     "chicago-sketch": (4.8726, "optimum (enum)"),
     "anaheim-fleet10": (None, "none"),
-    "chicago-sketch-fleet10": (None, "none"),
+    "chicago-sketch-fleet10": (32.298091, "optimum (bnp)"),
 }
 
 
