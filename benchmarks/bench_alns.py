@@ -79,10 +79,6 @@ def run_cities(backends: list[str], seed: int) -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     for inst in city_instances():
         ref, what = REFERENCE.get(inst.name, (None, "none"))
-        if ref is None and what.startswith("enum"):
-            res = get_backend("enum").solve(inst, form, SolveOptions(time_limit=120))
-            ref = res.objective if res.status.value == "optimal" else None
-            what = "optimum (enum)" if ref is not None else "none"
         for b in backends:
             limit = time_limit(inst)
             t = time.perf_counter()
