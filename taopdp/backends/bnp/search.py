@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from taopdp.backends.bnp.completion import CompletionBound
+from taopdp.backends.bnp.flow import flow_plan
 from taopdp.backends.bnp.master import INF, BranchRow, Column, Master
 from taopdp.backends.bnp.network import PricingNetwork
 from taopdp.backends.bnp.pricing import HEURISTIC_WIDTHS, RC_EPS, OutOfTime, Pricer
@@ -44,6 +45,8 @@ RESERVE = 0.1
 MIN_FINAL_MIP = 1.0
 #: UAV orders tried for a first plan of quickest routes
 START_ORDERS = 24
+#: seconds, and share of the time limit, for the arc-flow MILP when the quickest routes form no plan
+FLOW_CAP, FLOW_SHARE = 10.0, 0.2
 
 
 @dataclass
@@ -109,9 +112,22 @@ class BranchAndPrice:
         self.mip_runs = 0
         self.labels = 0                                  # labels created by all pricing runs
         self.pruned = -math.inf                     # largest bound of a node pruned by the gap
+        #: the arc-flow MILP proved that no plan exists
+        self.infeasible = False
         routes, disjoint = self._initial_routes()
         for g, arcs in routes:
             self._add_column(g, arcs)
+        if not disjoint:                              # ask the arc-flow MILP for a plan
+            slots = [g for g, c in enumerate(self.classes) for _ in c.uavs]
+            got = flow_plan([self.classes[g].net for g in slots], self.pair_once, self.vertex_once, self.depots,
+                            min(FLOW_CAP, FLOW_SHARE * (deadline - time.perf_counter())))
+            self.infeasible = got is False
+            if isinstance(got, list):
+                routes = list(zip(slots, got, strict=True))
+                for g, arcs in routes:
+                    self._add_column(g, arcs)
+                # HiGHS keeps the budget row to its feasibility tolerance: a route over T is refused
+                disjoint = all(key in self._by_key for key in routes)
         if disjoint:                                  # a first incumbent: the quickest routes
             chosen: dict[Column, int] = {}
             for g, arcs in routes:
@@ -240,6 +256,8 @@ class BranchAndPrice:
             plan constant (valid also on a time limit: the best of the incumbent, the open
             nodes' bounds and the current node's Lagrangian bound).
         """
+        if self.infeasible:
+            return True, -math.inf
         open_: list[Node] = []
         seq = 0
         root = Node(-math.inf, seq, math.inf)
