@@ -1,7 +1,7 @@
 """Tables of the 24-h daily closed-loop runs (docs/live.md) -> summary.json and summary.md.
 
 Reads, beside this file: the run JSONs of ``taopdp run --live`` (``NAME.json``, or ``NAME.json.gz``
-under ``before-parking-stops/``), the ``/usr/bin/time -v`` output of each run (``logs/NAME.log``; CPU
+under ``before-parking-stops/`` and ``before-let-in/``), the ``/usr/bin/time -v`` output of each run (``logs/NAME.log``; CPU
 time, where kept) and ``cost.json`` (``cost.py``: plain sumo and the recording run).
 
 Usage: .venv/bin/python results/live-daily/summarise.py
@@ -16,8 +16,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 SIM_HOURS = 26.0   # 2 h warm-up + 24 h of flights
 RUNS = {"timetable": "timetable", "live": "live", "delays-timetable": "delays-timetable",
-        "delays-live": "delays-live", "before: timetable": "before-parking-stops/timetable",
-        "before: live": "before-parking-stops/live"}
+        "delays-live": "delays-live", "before let-in: delays-live": "before-let-in/delays-live",
+        "before: timetable": "before-parking-stops/timetable", "before: live": "before-parking-stops/live"}
 
 
 def _cpu(log: Path) -> float | None:
@@ -49,7 +49,7 @@ def _run(stem: str) -> dict | None:
             "reroutes": sum(1 for c in changes if c.get("applied")),
             "leg_starts_off_timetable": sum(1 for h, u, end in first if end != scheduled[h, u]),
             "meetings_off_timetable": sum(1 for m in meets if m["vertex"] != m["timetable_vertex"]),
-            "meetings": len(meets), "missed": len(lv["missed"]),
+            "meetings": len(meets), "missed": len(lv["missed"]), "let_in": len(lv.get("let_in", [])),
             "undetermined": sum(1 for m in meets if m["missed"] is None),
             "wait_mean_s": round(statistics.mean(waits), 1), "wait_max_s": round(max(waits), 1),
             "late_count": sum(1 for x in late if x > 0), "late_max_s": round(max(late), 1),
