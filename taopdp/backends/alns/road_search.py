@@ -49,6 +49,8 @@ CG_ROUNDS, CG_SHARE = 8, 0.5
 RESTARTS, RESTART_SHARE = 8, 0.25
 #: best routes each route of a :class:`~.reopt.Restart` is drawn from
 RESTART_CHOICE = 3
+#: shortest time limit HiGHS is given for a pool MIP (:meth:`~taopdp.backends.bnp.master.Master.solve_mip`)
+MIP_FLOOR = 0.05
 #: repair operators: plain, mildly and strongly randomised insertion, all routes at once or one by one
 REPAIRS = tuple(operators.Repair(noise, seq) for seq in (False, True) for noise in (0.0, 0.3, 1.0))
 
@@ -107,6 +109,8 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
         pool.add(state.routes)
         if opt is not None:
             generate(pool, opt, state.routes, rounds, cg_until)
+        if until - time.perf_counter() < MIP_FLOOR:       # the MIP would outlast ``until``
+            return False
         got = pool.solve(state.routes, until - time.perf_counter())
         if got is None:
             return False
