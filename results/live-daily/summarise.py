@@ -1,8 +1,8 @@
 """Tables of the 24-h daily closed-loop runs (docs/live.md) -> summary.json and summary.md.
 
 Reads, beside this file: the run JSONs of ``taopdp run --live`` (``NAME.json``, or ``NAME.json.gz``
-under ``before-parking-stops/`` and ``before-let-in/``), the ``/usr/bin/time -v`` output of each run (``logs/NAME.log``; CPU
-time, where kept) and ``cost.json`` (``cost.py``: plain sumo and the recording run).
+under ``before-parking-stops/`` and ``before-let-in/``), the ``/usr/bin/time -v`` output of each run
+(``logs/NAME.log``; CPU time, where kept) and ``cost.json`` (``cost.py``: plain sumo and the recording run).
 
 Usage: .venv/bin/python results/live-daily/summarise.py
 """
