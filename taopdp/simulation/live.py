@@ -382,8 +382,11 @@ class LiveSession:
         s = stops[0]
         if s.duration > 0 or now < max(s.until, s.arrival + line.dwell) + EGRESS_WAIT - 1e-6:
             return
-        nxt = line.edges[idx + 1]
-        link = next((k for k in ls.lane.getLinks(s.lane) if ls.lane.getEdgeID(k[0]) == nxt), None)
+        nxt, edge = line.edges[idx + 1], line.edges[idx]
+        # the links into the next edge from any lane of this one (the stop is on the rightmost lane, a
+        # left turn may leave from another)
+        lanes = [s.lane] + [f"{edge}_{k}" for k in range(ls.edge.getLaneNumber(edge)) if f"{edge}_{k}" != s.lane]
+        link = next((k for lane in lanes for k in ls.lane.getLinks(lane) if ls.lane.getEdgeID(k[0]) == nxt), None)
         if link is None or link[5] not in GO_STATES or (link[4] and ls.lane.getLastStepVehicleNumber(link[4])):
             return
         to = link[0]

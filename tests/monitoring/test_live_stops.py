@@ -40,7 +40,7 @@ def line():
 class FakeSumo:
     """The libsumo calls of LiveSession's stop handling, recorded; one reached stop of the bus."""
 
-    def __init__(self, now, stop, links=(), ahead=()):
+    def __init__(self, now, stop, links=(), ahead=(), lanes=1):
         calls = self.calls = []
         self.now = now
         fake = self
@@ -78,7 +78,7 @@ class FakeSumo:
                 return 100.0
 
             def getLinks(self, lane):
-                return list(links)
+                return list(links) if lane.endswith(f"_{lanes - 1}") else []
 
             def getEdgeID(self, lane):
                 return lane.rsplit("_", 1)[0]
@@ -93,7 +93,11 @@ class FakeSumo:
             def getTime(self):
                 return fake.now
 
-        self.vehicle, self.lane, self.simulation = Vehicle(), Lane(), Simulation()
+        class Edge:
+            def getLaneNumber(self, edge):
+                return lanes
+
+        self.vehicle, self.lane, self.simulation, self.edge = Vehicle(), Lane(), Simulation(), Edge()
 
 
 def _session(line, sumo, *, at, stopped, meetings=()):
@@ -152,8 +156,8 @@ def test_bus_whose_stop_is_over_is_let_into_the_traffic(line):
         return [("other_0", False, False, False, ":x_1_0", "G", "l", 10.0),
                 (nxt, True, True, False, ":x_0_0", state, "s", 20.0)]
 
-    def attempt(now, *, state="G", ahead=(), held=(), **stop):
-        sumo = FakeSumo(now, _stop(line, i, until=end, **stop), links=link(state), ahead=ahead)
+    def attempt(now, *, state="G", ahead=(), held=(), lanes=1, **stop):
+        sumo = FakeSumo(now, _stop(line, i, until=end, **stop), links=link(state), ahead=ahead, lanes=lanes)
         s = _session(line, sumo, at=i, stopped=True)
         s._held = set(held)
         s._let_in(line, i, now)
@@ -167,6 +171,8 @@ def test_bus_whose_stop_is_over_is_let_into_the_traffic(line):
     assert attempt(end + EGRESS_WAIT, ahead=[("car", 20.0)])[0] == [("moveTo", nxt, 12.0)]
     assert attempt(end + EGRESS_WAIT, duration=3.0) == ([], [])         # SUMO still holds the stop
     assert attempt(end + EGRESS_WAIT, held=[line.uav]) == ([], [])      # a forced delay holds the bus
+    # the next edge is reached from another lane than the stop's (a left turn): its link counts
+    assert attempt(end + EGRESS_WAIT, lanes=2)[0] == [("moveTo", nxt, 12.0)]
 
 
 def test_checkpoint_of_an_older_session_format_is_refused():
