@@ -91,7 +91,7 @@ class AlnsBackend(Backend):
 
     def __init__(self, patience: int = 1500, restart: int = 150, start: float = 0.02,
                  cooling: float = 0.99, max_interior: int | None = None, max_span: int | None = None,
-                 ils_rounds: int = 10, ils_share: float = 0.4, pool_every: int = 50,
+                 ils_rounds: int = 10, ils_share: float = 0.2, pool_every: int = 50,
                  mip_share: float = 0.1) -> None:
         self.patience, self.restart = patience, restart
         self.pool_every, self.mip_share = pool_every, mip_share

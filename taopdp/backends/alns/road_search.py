@@ -4,8 +4,8 @@ Start with ``greedy``'s start plan and a short iterated local search
 (:mod:`taopdp.backends.heuristic`). When the objective is a sum of route values (the pool of
 :mod:`~.pool` exists) and ``bnp``'s pricing network compiles its terms (:mod:`~.reopt`): block
 coordinate ascent (each route replaced by its best route against the others, then local search),
-column generation over the pool and the set-packing MIP (:data:`CG_ROUNDS` rounds, at most
-:data:`CG_SHARE` of the time limit), then up to :data:`RESTARTS` randomised restarts (GRASP);
+column generation over the pool and the set-packing MIP (:data:`CG_ROUNDS` rounds or fewer for
+many UAVs, at most :data:`CG_SHARE` of the time limit), then up to :data:`RESTARTS` randomised restarts (GRASP);
 every route they build is pooled. Then, until the time limit or ``patience`` iterations without a
 new best plan: draw a destroy and a repair operator by roulette wheel
 (:class:`~.adaptive.RouletteWheel`; the destroy operators of :mod:`~.operators` and the
@@ -43,8 +43,10 @@ if TYPE_CHECKING:
 EXACT_SHARE = 0.1
 #: :class:`~.reopt.Reoptimise` operators: (routes reset first, best routes drawn from)
 REOPTIMISE = ((0, 3), (1, 1))
-#: column generation at the start: most rounds, and the share of the time limit they may take
-CG_ROUNDS, CG_SHARE = 8, 0.5
+#: column generation at the start: most rounds, pricing runs (one per UAV and round; at least two
+#: rounds), and the share of the time limit they may take (with 10 UAVs the MIP over many rounds'
+#: routes took the time the restarts use better: anaheim-fleet10 129.15 after 8 rounds, 135.85 after 2)
+CG_ROUNDS, CG_CALLS, CG_SHARE = 8, 24, 0.5
 #: randomised restarts after the column generation: most restarts, share of the time limit
 RESTARTS, RESTART_SHARE = 8, 0.25
 #: best routes each route of a :class:`~.reopt.Restart` is drawn from
@@ -131,7 +133,8 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
 
     if opt is not None and pool is not None:
         cg_until = min(deadline - reserve, time.perf_counter() + CG_SHARE * limit)
-        recombine(min(deadline, cg_until + reserve), CG_ROUNDS, cg_until)
+        rounds = min(CG_ROUNDS, max(2, CG_CALLS // len(state.routes)))
+        recombine(min(deadline, cg_until + reserve), rounds, cg_until)
         log.append(f"column generation: {len(pool)} routes after {time.perf_counter() - t0:.3f} s")
     if opt is not None and pool is not None and RESTART_SHARE > 0:
         until = min(deadline - reserve, time.perf_counter() + RESTART_SHARE * limit)
