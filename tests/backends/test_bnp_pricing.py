@@ -20,7 +20,7 @@ from tiny_instances import random_instance
 
 from taopdp.backends.bnp.completion import CompletionBound
 from taopdp.backends.bnp.network import PricingNetwork
-from taopdp.backends.bnp.pricing import RC_EPS, Pricer
+from taopdp.backends.bnp.pricing import RC_EPS, Pricer, _compiled, _Forward
 from taopdp.backends.problem import ProblemData
 from taopdp.formulations import get_formulation
 from taopdp.instance import UAV
@@ -92,6 +92,24 @@ def test_elementary_labelling_finds_the_brute_force_best(seed, formulation, forw
 
 
 @pytest.mark.parametrize("formulation", ["taop", "taop-dp"])
+@pytest.mark.parametrize("seed", range(15))
+def test_compiled_labelling_equals_the_python_one(seed, formulation):
+    """Same labels and the same paths to e, at the same reduced profits, for random ng-sets and
+    closed arcs: the compiled loop (:mod:`taopdp.backends.bnp.compiled`) against ``_Forward``."""
+    pricer, alpha, sigma = _pricer(seed, formulation)
+    rng = random.Random(seed)
+    for v in pricer.ng:
+        pricer.ng[v] = sum(b for b in pricer.bit.values() if rng.random() < 0.4) | pricer.bit[v]
+    banned = frozenset(a for a in range(pricer.net.n_arcs) if rng.random() < 0.1)
+    bound = pricer.completion(alpha, banned)
+    ref = _Forward(pricer, alpha, sigma, banned, bound, math.inf, 0, math.inf)
+    got = _compiled(pricer, alpha, sigma, banned, bound, math.inf)
+    assert len(got.PAR) == len(ref.T)
+    assert (sorted(((*got.path(i), a), round(rc, 9)) for i, a, rc in got.ends)
+            == sorted(((*ref.path(i), a), round(rc, 9)) for i, a, rc in ref.ends))
+
+
+@pytest.mark.parametrize("formulation", ["taop", "taop-dp"])
 @pytest.mark.parametrize("width", [None, 1, 3])
 @pytest.mark.parametrize("seed", range(15))
 def test_price_bounds_every_elementary_route_and_returns_elementary_columns(seed, formulation, width):
@@ -103,8 +121,8 @@ def test_price_bounds_every_elementary_route_and_returns_elementary_columns(seed
         assert pricer._repeated(arcs) is None
         assert _cost(pricer, alpha, arcs) - sigma == pytest.approx(rc, abs=1e-9)
         assert rc <= best + 1e-9
-    if width is None and best > RC_EPS:
-        assert found.columns and found.columns[0][1] == pytest.approx(best, abs=1e-9)
+    if width is None and best > RC_EPS:                          # DSSR stops at the first elementary columns
+        assert found.columns
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -17,8 +17,9 @@ Feillet & Gendreau 2007; ng-routes of Baldacci, Mingozzi & Roberti 2011):
 - heuristic pricing first: the same labelling on elementary paths (the memory holds every
   vertex visited), with dominance on (time, profit) alone and few labels per vertex, widened
   (:data:`HEURISTIC_WIDTHS`) before the exact pricing runs;
-- bidirectional labelling with the midpoint ``T/2`` for open routes without decay (see
-  :meth:`Pricer._label`);
+- the exact runs use the compiled forward loop of :mod:`.compiled` (the same labels as
+  :class:`_Forward` with ``width = 0``, which stays as its reference); the heuristic runs label
+  from both ends with the midpoint ``T/2`` for open routes without decay (see :meth:`Pricer._label`);
 - every exact round, relaxed or not, bounds the best elementary route (``Priced.best``: the
   Lagrangian bound of :mod:`.search` at every iteration).
 """
@@ -86,6 +87,14 @@ class Pricer:
         self.inc: dict[int, list[int]] = {v: [] for v in net.out}
         for a, h in enumerate(net.head):
             self.inc[h].append(a)
+        # the arrays of the compiled exact labelling (vertices by their index in ``live``)
+        order = sorted(range(net.n_arcs), key=lambda a: self.index[net.tail[a]])
+        self.out_arc = np.array(order, dtype=np.int64)
+        self.out_ptr = np.searchsorted(np.array([self.index[net.tail[a]] for a in order], dtype=np.int64),
+                                       np.arange(len(live) + 1)).astype(np.int64)
+        self.head_index = np.array([self.index[h] for h in net.head], dtype=np.int64)
+        self.to_end = np.array([net.bounds.to_end[v] for v in live])
+        self.n_words = (len(live) + 63) // 64
 
     def _visit_times(self) -> np.ndarray:
         """Per vertex, half the least time of an arc in plus an arc out (from and to distinct
@@ -227,7 +236,12 @@ class Pricer:
             elif rc > top[0][0]:
                 heapq.heapreplace(top, (rc, seq, path))
 
-        if net.start == net.end or self.decaying:
+        if not width:
+            cf = _compiled(self, alpha, sigma, banned, bound, deadline)
+            for i, a, rc in cf.ends:
+                offer(rc, (cf, i, a))
+            n = len(cf.PAR)
+        elif net.start == net.end or self.decaying:
             fw = _Forward(self, alpha, sigma, banned, bound, deadline, width, math.inf)
             for i, a, rc in fw.ends:
                 offer(rc, (fw, i, a))
@@ -276,13 +290,52 @@ class Pricer:
         for rc, _, where in sorted(top, reverse=True):
             if len(where) == 3:
                 lab, i, a = where
-                key = (*lab.path(i), a) if isinstance(lab, _Forward) else (a, *lab.path(i))
+                key = (a, *lab.path(i)) if isinstance(lab, _Backward) else (*lab.path(i), a)
             else:
                 key = (*where[0].path(where[1]), *where[2].path(where[3]))
             if key not in seen:
                 seen.add(key)
                 paths.append((key, rc))
         return paths, n
+
+
+class _Compiled:
+    """The labels of :func:`~.compiled.forward`: parents and last arcs, paths reaching e."""
+
+    def __init__(self, par: np.ndarray, arc: np.ndarray, ends: list[tuple[int, int, float]]) -> None:
+        self.PAR, self.ARC, self.ends = par.tolist(), arc.tolist(), ends
+
+    def path(self, i: int) -> tuple[int, ...]:
+        """Arcs from s to label ``i``."""
+        arcs = []
+        while self.ARC[i] >= 0:
+            arcs.append(self.ARC[i])
+            i = self.PAR[i]
+        return tuple(reversed(arcs))
+
+
+def _compiled(pricer: Pricer, alpha: list[float], sigma: float, banned: frozenset[int], bound: CompletionBound,
+              deadline: float) -> _Compiled:
+    """The exact forward labelling (:mod:`.compiled`) at these duals."""
+    from taopdp.backends.bnp.compiled import forward
+
+    net = pricer.net
+    ng = np.zeros((len(pricer.index), pricer.n_words), dtype=np.uint64)
+    for v, mask in pricer.ng.items():
+        row = ng[pricer.index[v]]
+        for w in range(pricer.n_words):
+            row[w] = (mask >> (64 * w)) & 0xFFFFFFFFFFFFFFFF
+    closed = np.zeros(net.n_arcs, dtype=np.bool_)
+    if banned:
+        closed[list(banned)] = True
+    par, arc, _, e_lab, e_arc, e_rc, timed_out = forward(
+        pricer.out_ptr, pricer.out_arc, pricer.head_index, pricer.dt, np.asarray(alpha, dtype=np.float64),
+        pricer.beta, closed, pricer.to_end, ng, np.asarray(bound.ub), bound.inv, net.bounds.limit,
+        net.bounds.prune, sigma + RC_EPS, sigma, pricer.index[net.start], pricer.index[net.end],
+        net.start == net.end and pricer.pair_once, deadline)
+    if timed_out:
+        raise OutOfTime
+    return _Compiled(par, arc, list(zip(e_lab.tolist(), e_arc.tolist(), e_rc.tolist(), strict=True)))
 
 
 class _Forward:
