@@ -142,9 +142,15 @@ class DenseEngine:
 
     def insert(self, k: int, i: int, v: int) -> None:
         """Insert candidate ``v`` after position ``i`` of route ``k``."""
-        self.routes[k].insert(i + 1, v)
+        r, d = self.routes[k], self.delta[k]
+        a, b = r[i], r[i + 1]
+        r.insert(i + 1, v)
         self.free[self.pos[v]] = False
         self._changed(k)
+        if d is not None:                   # edge (a, b) becomes (a, v) and (v, b)
+            D, Dc, DcT = self.D, self.Dc, self.DcT
+            self.delta[k] = np.concatenate((d[:i], (Dc[a] + DcT[v] - D[a, v])[None],
+                                            (Dc[v] + DcT[b] - D[v, b])[None], d[i + 1:]))
 
     # -- repair and local search -----------------------------------------------------------------
     def fill(self, gen: np.random.Generator | None, noise: float, power: float = 1.0,
@@ -259,21 +265,25 @@ class DenseEngine:
         fp = np.where(self.free, self.cprize, -INF)
         pv = np.array([self.prize[v] for v in r[1:-1]])
         cols = np.flatnonzero(fp > pv.min())
+        if not len(cols):
+            self.settled[k][1] = True
+            return False
         m = n - 2
-        g = np.full(1, -INF)
-        if len(cols):
-            big = np.repeat(self._delta(k)[None, :, cols], m, axis=0)             # (m, n - 1, C')
-            ar = np.arange(m)
-            big[ar, ar, :] = INF                       # the positions next to the removed vertex
-            big[ar, ar + 1, :] = INF
-            g = np.where(big.min(axis=1) <= room[:, None], fp[cols][None, :] - pv[:, None], -INF)
+        # the three cheapest positions per candidate (stable: the first of equal costs); removing
+        # interior i bars positions i and i + 1, so one of the three is the cheapest allowed
+        d = self._delta(k)[:, cols]                                              # (n - 1, C')
+        top = np.argsort(d, axis=0, kind="stable")[:3]                           # (t, C')
+        ar = np.arange(m)[:, None, None]
+        cost = np.where((top[None] == ar) | (top[None] == ar + 1), INF,
+                        d[top, np.arange(len(cols))][None])                      # (m, t, C')
+        g = np.where(cost.min(axis=1) <= room[:, None], fp[cols][None, :] - pv[:, None], -INF)
         j = int(np.argmax(g))
         if not g.flat[j] > 0:
             self.settled[k][1] = True
             return False
         ii, cc = divmod(j, len(cols))
         c = int(cols[cc])
-        out, pos = r[ii + 1], int(np.argmin(big[ii, :, cc]))
+        out, pos = r[ii + 1], int(top[int(np.argmin(cost[ii, :, cc])), cc])
         new = r[:pos + 1] + [int(self.cand[c])] + r[pos + 1:]
         if self.route_length([v for v in new if v != out]) > self.budget[k]:
             self.settled[k][1] = True
