@@ -81,6 +81,9 @@ class AlnsBackend(Backend):
     pool_every, mip_share
         Iterations between two pool MIPs (0: no pool), and the share of the time limit (at most
         :data:`~.pool.MIP_RESERVE` seconds) kept for the last one.
+    dense_start, dense_pool_every
+        ``start`` and ``pool_every`` of the dense (TOP) loop (:func:`~.dense_search.solve_dense`;
+        0.05 and 100 gave 41-43 instead of 38 of 106 Chao instances at the best known in 1 s).
     """
 
     name = "alns"
@@ -92,21 +95,23 @@ class AlnsBackend(Backend):
     def __init__(self, patience: int = 1500, restart: int = 150, start: float = 0.02,
                  cooling: float = 0.99, max_interior: int | None = None, max_span: int | None = None,
                  ils_rounds: int = 10, ils_share: float = 0.2, pool_every: int = 50,
-                 mip_share: float = 0.1) -> None:
+                 mip_share: float = 0.1, dense_start: float = 0.05, dense_pool_every: int = 100) -> None:
         self.patience, self.restart = patience, restart
         self.pool_every, self.mip_share = pool_every, mip_share
         self.ils_rounds, self.ils_share = ils_rounds, ils_share
         self.start, self.cooling = start, cooling
         self.max_interior, self.max_span = max_interior, max_span
+        self.dense_start, self.dense_pool_every = dense_start, dense_pool_every
 
     def version(self) -> str:
-        return "2"
+        return "3"
 
     def settings(self) -> dict:
         return {"patience": self.patience, "restart": self.restart, "start": self.start,
                 "cooling": self.cooling, "max_interior": self.max_interior, "max_span": self.max_span,
                 "ils_rounds": self.ils_rounds, "ils_share": self.ils_share,
-                "pool_every": self.pool_every, "mip_share": self.mip_share}
+                "pool_every": self.pool_every, "mip_share": self.mip_share,
+                "dense_start": self.dense_start, "dense_pool_every": self.dense_pool_every}
 
     def unsupported(self, declaration: Declaration) -> str | None:
         return super().unsupported(declaration) or evaluators.unsupported(declaration)

@@ -41,14 +41,14 @@ def solve_dense(backend: AlnsBackend, search: Search, declared: Formulation, rou
     gen = np.random.default_rng(rng.getrandbits(32))
     m = len(routes)
     engine.improve(list(range(m)), None, 0.0)
-    pool = RoutePool(problem, lambda k, r: engine.route_value(r)) if backend.pool_every else None
+    pool = RoutePool(problem, lambda k, r: engine.route_value(r)) if backend.dense_pool_every else None
     reserve = min(backend.mip_share * limit, MIP_RESERVE) if pool is not None else 0.0
     best, best_snap = engine.value(), engine.snapshot()
     found_at = time.perf_counter() - t0
     log = [f"start {best:g} after {found_at:.3f} s"]
     repairs = DENSE_REPAIRS
     wheel, rwheel = RouletteWheel(len(DENSE_DESTROY)), RouletteWheel(len(repairs))
-    anneal = Annealing(backend.start, backend.cooling)
+    anneal = Annealing(backend.dense_start, backend.cooling)
     anneal.reheat(best)
     cur, eps = best, problem.eps
     it = stale = mips = 0
@@ -81,7 +81,7 @@ def solve_dense(backend: AlnsBackend, search: Search, declared: Formulation, rou
             break
         it += 1
         stale += 1
-        if pool is not None and it % backend.pool_every == 0 and recombine(
+        if pool is not None and it % backend.dense_pool_every == 0 and recombine(
                 min(deadline, time.perf_counter() + reserve)):
             stale = 0
             anneal.reheat(best)
