@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from functools import cached_property
 
 import numpy as np
 
@@ -71,11 +72,17 @@ class CompletionBound:
         V = np.maximum(A[None, :] - B[None, :] * t[:, None], 0.0)
         ub = np.minimum(_knapsack(V, K, cap), _sequencing(V, B, W, cap)) if len(A) else np.zeros(GRID)
         self.ub = [*np.maximum(ub, 0.0).tolist(), 0.0]
+        self._items = (A, B, W, K, t)
+
+    @cached_property
+    def prefix(self) -> list[float]:
+        """``prefix[g]``: the most a route collects in its first ``g·step`` of flight (built when a
+        backward labelling first asks: the forward one never does)."""
+        A, B, W, K, t = self._items
         V0 = np.broadcast_to(np.maximum(A, 0.0)[None, :], (GRID, len(A)))
         pre = np.minimum(_knapsack(V0, K, t), _sequencing(V0, B, W, t)) if len(A) else np.zeros(GRID)
-        #: ``prefix[g]``: the most a route collects in its first ``g·step`` of flight
-        self.prefix = np.maximum(pre, 0.0).tolist()
-        self._hull(self.prefix)
+        out: list[float] = np.maximum(pre, 0.0).tolist()
+        return out
 
     def at(self, t: float) -> float:
         g = int(t * self.inv)
@@ -85,9 +92,11 @@ class CompletionBound:
         """Bound on the reduced profit of the arcs flown in the first ``c`` of a route."""
         return self.prefix[min(math.ceil(c * self.inv), GRID - 1)]
 
-    def _hull(self, prefix: list[float]) -> None:
+    @cached_property
+    def _hull(self) -> tuple[list[float], list[float], list[float]]:
         """Upper concave envelope of the prefix table, each value moved one grid step earlier (so
         the envelope bounds ``within`` at every capacity), for :meth:`joined`."""
+        prefix = self.prefix
         xs: list[float] = []
         ys: list[float] = []
         for g, y in enumerate(prefix):
@@ -100,15 +109,14 @@ class CompletionBound:
                 ys.pop()
             xs.append(x)
             ys.append(y)
-        self.hx, self.hy = xs, ys
-        #: negated slopes of the envelope's pieces (increasing), for bisection
-        self.hs = [-(ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k]) for k in range(len(xs) - 1)]
+        # with the negated slopes of the envelope's pieces (increasing), for bisection
+        return xs, ys, [-(ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k]) for k in range(len(xs) - 1)]
 
     def joined(self, slope: float, lo: float, hi: float) -> float:
         """Bound on ``within(t) − slope·t`` over departure times ``t ∈ [lo, hi]``: what a
         backward label worth ``C − slope·t`` (left at t) adds to ``C`` with its prefix."""
-        xs, ys = self.hx, self.hy
-        k = bisect.bisect_left(self.hs, -slope)           # the envelope's vertex of slope ``slope``
+        xs, ys, hs = self._hull
+        k = bisect.bisect_left(hs, -slope)           # the envelope's vertex of slope ``slope``
         t = min(max(xs[k], lo), hi) if hi >= lo else lo
         if t >= xs[-1]:
             return ys[-1] - slope * t

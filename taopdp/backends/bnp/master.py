@@ -102,25 +102,27 @@ class Master:
                 self.columns.append(None)
 
     def add(self, cols: list[Column]) -> None:
+        """Add the columns in one call to HiGHS."""
+        if not cols:
+            return
+        starts: list[int] = []
+        idx: list[int] = []
+        vals: list[float] = []
         for c in cols:
-            idx, val = [c.cls], [1.0]
-            for p in c.pairs:
-                r = self.pair_row.get(p)
-                if r is not None:
-                    idx.append(r)
-                    val.append(1.0)
-            for v in c.visits:
-                r = self.vertex_row.get(v)
-                if r is not None:
-                    idx.append(r)
-                    val.append(1.0)
+            starts.append(len(idx))
+            ones = [c.cls, *(r for r in map(self.pair_row.get, c.pairs) if r is not None),
+                    *(r for r in map(self.vertex_row.get, c.visits) if r is not None)]
+            idx.extend(ones)
+            vals.extend([1.0] * len(ones))
             for b, r in zip(self.branch, self.branch_row, strict=True):
                 u = b.uses(c)
                 if u:
                     idx.append(r)
-                    val.append(float(u))
-            self.h.addCol(c.cost, 0.0, INF, len(idx), np.array(idx, dtype=np.int32), np.array(val))
-            self.columns.append(c)
+                    vals.append(float(u))
+        n = len(cols)
+        self.h.addCols(n, np.array([c.cost for c in cols]), np.zeros(n), np.full(n, INF), len(idx),
+                       np.array(starts, dtype=np.int32), np.array(idx, dtype=np.int32), np.array(vals))
+        self.columns.extend(cols)
 
     def solve_lp(self) -> tuple[bool, float, list[float], list[float]]:
         """(optimal?, objective, column values, row duals)."""

@@ -95,6 +95,8 @@ class Pricer:
         self.head_index = np.array([self.index[h] for h in net.head], dtype=np.int64)
         self.to_end = np.array([net.bounds.to_end[v] for v in live])
         self.n_words = (len(live) + 63) // 64
+        #: the completion bound of the last call, with its ``alpha`` (by identity) and closed arcs
+        self._bound: tuple[list[float], frozenset[int], CompletionBound] | None = None
 
     def _visit_times(self) -> np.ndarray:
         """Per vertex, half the least time of an arc in plus an arc out (from and to distinct
@@ -159,7 +161,12 @@ class Pricer:
         Priced
             The columns; ``best`` bounds every elementary route's reduced profit.
         """
-        bound = self.completion(alpha, banned)
+        cached = self._bound
+        if cached is not None and cached[0] is alpha and cached[1] == banned:
+            bound = cached[2]                   # the heuristic run before at the same duals built it
+        else:
+            bound = self.completion(alpha, banned)
+            self._bound = (alpha, banned, bound)
         #: bound on the reduced profit of every elementary route at these duals, so far
         self.proven = bound.at(0.0) - sigma
         labels = 0
