@@ -46,12 +46,12 @@ class _ZeroDualPricer(Pricer):
     fall), lower what a route can collect, so it stays a valid bound at every call (half the
     labelling time on Anaheim was its rebuild)."""
 
-    _bound: CompletionBound | None = None
+    _zero_dual_bound: CompletionBound | None = None
 
     def completion(self, alpha: list[float], banned: frozenset[int]) -> CompletionBound:
-        if self._bound is None:
-            self._bound = super().completion(alpha, frozenset())
-        return self._bound
+        if self._zero_dual_bound is None:
+            self._zero_dual_bound = super().completion(alpha, frozenset())
+        return self._zero_dual_bound
 
 
 class RouteOptimiser:
