@@ -46,6 +46,10 @@ NG_SIZE = 1
 #: labels kept per vertex by the heuristic pricing runs, tried in turn until one finds a column;
 #: widening to (3, 12, 40) measured 1.7x slower on Anaheim 2 and 4 UAVs and gave Berlin the same bound
 HEURISTIC_WIDTHS = (3,)
+#: the heuristic pricing is skipped while the last exact call took one round (no DSSR growth) and
+#: created fewer than this many times the labels of the last heuristic call (the Python loop costs
+#: about 30x the compiled one per label)
+HEURISTIC_PAYS = 30
 #: best paths of the relaxation kept per labelling run (columns and DSSR cycles come from these)
 TOP_PATHS = 120
 
@@ -95,6 +99,10 @@ class Pricer:
         self.head_index = np.array([self.index[h] for h in net.head], dtype=np.int64)
         self.to_end = np.array([net.bounds.to_end[v] for v in live])
         self.n_words = (len(live) + 63) // 64
+        #: labels of the last heuristic call, and whether the last exact call cost less (see
+        #: :data:`HEURISTIC_PAYS`)
+        self.heuristic_labels = 0
+        self.exact_cheap = False
         #: the completion bound of the last call, with its ``alpha`` (by identity) and closed arcs
         self._bound: tuple[list[float], frozenset[int], CompletionBound] | None = None
 
@@ -170,9 +178,11 @@ class Pricer:
         #: bound on the reduced profit of every elementary route at these duals, so far
         self.proven = bound.at(0.0) - sigma
         labels = 0
+        rounds = 0
         while True:
             ends, n = self._label(alpha, sigma, banned, bound, deadline, width or 0)
             labels += n
+            rounds += 1
             ends.sort(key=lambda x: -x[1])
             best = ends[0][1] if ends else -math.inf
             columns: list[tuple[tuple[int, ...], float]] = []
@@ -191,6 +201,10 @@ class Pricer:
             if not width:                                 # each ng-relaxed round bounds them too
                 self.proven = min(self.proven, best)
             if columns or not cycles:
+                if width:
+                    self.heuristic_labels = labels
+                else:
+                    self.exact_cheap = rounds == 1 and labels < HEURISTIC_PAYS * self.heuristic_labels
                 return Priced(columns, self.proven, labels)
 
     def completion(self, alpha: list[float], banned: frozenset[int]) -> CompletionBound:

@@ -374,7 +374,8 @@ class BranchAndPrice:
             c.pricer.proven = math.inf
         try:
             for g, c in enumerate(self.classes):
-                for width in (*HEURISTIC_WIDTHS, None):        # heuristic pricing first, exact last
+                widths = () if c.pricer.exact_cheap else HEURISTIC_WIDTHS
+                for width in (*widths, None):                   # heuristic pricing first, exact last
                     found = c.pricer.price(alphas[g], sigma[g], banned[g], self.deadline, width)
                     self.labels += found.labels
                     if found.columns:
