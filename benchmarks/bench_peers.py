@@ -5,6 +5,7 @@ PyVRP is a bench-only extra (``pip install -e .[bench]`` or ``.venv/bin/pip inst
     .venv/bin/python benchmarks/bench_peers.py              # the sample of bench_alns.py (24 instances)
     .venv/bin/python benchmarks/bench_peers.py --all        # all 354 instances
     .venv/bin/python benchmarks/bench_peers.py --time-limit 2
+    .venv/bin/python benchmarks/bench_peers.py --names p4.2.o p7.2.t   # these instances only
 
 TOP as a PyVRP model: two depots (the start, point 1, and the end, point N), one optional client
 per other point with its score as prize (``required=False``), ``m`` vehicles of one type from the
@@ -100,8 +101,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--all", action="store_true", help="all 354 instances (default: a sample)")
     ap.add_argument("--time-limit", type=float, default=1.0, help="seconds per instance, both solvers")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--names", nargs="+", metavar="NAME", help="these instances only (e.g. p4.2.o)")
     args = ap.parse_args(argv)
-    names = chao_names(args.all)
+    names = args.names or chao_names(args.all)
+    unknown = sorted(set(names) - set(chao_known()))
+    if unknown:
+        ap.error(f"--names: no Chao instance {unknown[0]!r} in {CHAO / 'known_values.csv'}")
     alns = run_alns_chao(names, args.time_limit, args.seed, verbose=False)
     peer = run_pyvrp_chao(names, args.time_limit, args.seed)
     print(f"Chao TOP, {len(names)} instances, {args.time_limit:g} s each, seed {args.seed}\n")
