@@ -1,9 +1,9 @@
-"""bnp's pricing against brute force: bidirectional and forward labelling, heuristic widths, bounds.
+"""bnp's pricing against brute force: the compiled exact labelling, heuristic widths, bounds.
 
 On seeded random networks every elementary s -> e path within the budget is enumerated and its
 reduced profit computed from the arc values (eq. 1 with the decay of the arrival times); the
-labelling with full ng-sets (elementary) must find the same maximum forward and from both ends,
-with and without decay; every bound a pricing call reports (``Priced.best``) must be at least that
+exact labelling with full ng-sets (elementary) must find the same maximum, with and without
+decay; the compiled loop must create the same labels as the Python forward loop; every bound a pricing call reports (``Priced.best``) must be at least that
 maximum; heuristic columns must be elementary and priced right.
 """
 
@@ -72,13 +72,11 @@ def _cost(pricer: Pricer, alpha: list[float], arcs: tuple[int, ...]) -> float:
 
 
 @pytest.mark.parametrize("formulation", ["taop", "taop-dp"])
-@pytest.mark.parametrize("forward_only", [False, True], ids=["bidirectional", "forward"])
 @pytest.mark.parametrize("seed", range(15))
-def test_elementary_labelling_finds_the_brute_force_best(seed, formulation, forward_only):
+def test_elementary_labelling_finds_the_brute_force_best(seed, formulation):
     pricer, alpha, sigma = _pricer(seed, formulation)
     full = sum(pricer.bit.values())
     pricer.ng = dict.fromkeys(pricer.ng, full)             # every vertex remembered: elementary paths
-    pricer.decaying = forward_only                         # forward labels only when "decaying"
     bound = pricer.completion(alpha, frozenset())
     paths, _ = pricer._label(alpha, sigma, frozenset(), bound, math.inf, 0)
     best = _brute(pricer, alpha, sigma)

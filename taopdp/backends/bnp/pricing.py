@@ -235,8 +235,10 @@ class Pricer:
                deadline: float, width: int) -> tuple[list[tuple[tuple[int, ...], float]], int]:
         """The relaxation's best paths (arcs, reduced profit), best first, and the labels created.
 
-        An open route without decaying profits is labelled from both ends (Righini & Salani
-        2006): forward labels are extended while their time is at most ``T/2``, backward labels
+        The exact relaxation (``width = 0``) runs the compiled forward loop of :mod:`.compiled`
+        (measured faster than the Python labelling from both ends on Sioux Falls ``taop`` and the
+        Chao TOP set). The heuristic labels an open route without decaying profits from both ends
+        (Righini & Salani 2006): forward labels are extended while their time is at most ``T/2``, backward labels
         while their duration is, and the two meet at a vertex; every path within the budget is
         found, since its first vertex reached after ``T/2`` has a forward label and a backward one.
         A closed tour is labelled forward only (its return to s must not retrace the pair it left
@@ -487,23 +489,24 @@ class _Forward:
 
 
 class _Backward:
-    """Backward labels from e, extended (against the arcs) while their duration is ``≤ mid``.
+    """Backward labels of the heuristic pricing from e, extended (against the arcs) while their
+    duration is ``≤ mid``, at most ``width`` per vertex, on elementary paths.
 
     A label at v stands for a path v → e of duration ``D`` whose reduced profit, when it leaves v at
     time ``t``, is ``C − S·t`` (every arc is worth ``α − β·z``, eq. 1). Departures lie in
-    ``[from_start[v], T − D]``, so L dominates L' at v when ``D ≤ D'``, its memory is a subset and
-    its value is at least as high at both ends of the range of L' (both are linear in ``t``). A
-    label is dropped when ``from_start[v] + D > T`` or when the prefix table of the
-    :class:`~.completion.CompletionBound` plus its best value cannot make it positive.
+    ``[from_start[v], T − D]``, so L dominates L' at v when ``D ≤ D'`` and its value is at least as
+    high at both ends of the range of L' (both are linear in ``t``; the memory, every vertex of the
+    path, does not enter the heuristic's dominance). A label is dropped when
+    ``from_start[v] + D > T`` or when the prefix table of the :class:`~.completion.CompletionBound`
+    plus its best value cannot make it positive.
     """
 
     def __init__(self, pricer: Pricer, alpha, sigma, banned, bound, deadline, width, mid) -> None:
-        heuristic = width > 0
         net = pricer.net
         tail, dt, slope, inc = net.tail, net.dt, net.slope, pricer.inc
         fs, limit, prune = net.bounds.from_start, net.bounds.limit, net.bounds.prune
         end, start = net.end, net.start
-        bit, ng = pricer.bit, pricer.ng
+        bit = pricer.bit
         joined = bound.joined
         thr = sigma + RC_EPS
         D, C, S, M, V, PAR, ARC = [0.0], [0.0], [0.0], [bit[end]], [end], [-1], [-1]
@@ -528,7 +531,6 @@ class _Backward:
             if d > mid:
                 continue
             c, s, mem, v = C[i], S[i], M[i], V[i]
-            keep_v = bit[v]
             for a in inc[v]:
                 if a in banned:
                     continue
@@ -552,13 +554,13 @@ class _Backward:
                     continue
                 v_lo = c2 - s2 * lo
                 v_hi = c2 - s2 * hi
-                mem2 = (mem | bu) if heuristic else (mem & ng[u]) | bu | keep_v
+                mem2 = mem | bu
                 dominated = False
                 settled = done[u]
                 for o in settled:                          # D[o] <= d <= d2
                     if LO[o] < v_lo:
                         break
-                    if C[o] - S[o] * hi >= v_hi and (heuristic or M[o] & ~mem2 == 0):
+                    if C[o] - S[o] * hi >= v_hi:
                         dominated = True
                         break
                 if dominated:
@@ -567,19 +569,19 @@ class _Backward:
                 kills = None
                 for o in keep:
                     if D[o] <= d2:
-                        if LO[o] >= v_lo and C[o] - S[o] * hi >= v_hi and (heuristic or M[o] & ~mem2 == 0):
+                        if LO[o] >= v_lo and C[o] - S[o] * hi >= v_hi:
                             dominated = True
                             break
                     elif v_lo >= LO[o]:
                         h_o = limit - D[o]
-                        if c2 - s2 * h_o >= C[o] - S[o] * h_o and (heuristic or mem2 & ~M[o] == 0):
+                        if c2 - s2 * h_o >= C[o] - S[o] * h_o:
                             dead[o] = True
                             kills = True
                 if dominated:
                     continue
                 if kills:
                     keep = [o for o in keep if not dead[o]]
-                if heuristic and len(keep) + len(settled) >= width:
+                if len(keep) + len(settled) >= width:
                     worst = min(keep + settled[-1:], key=lo_of)
                     if LO[worst] >= v_lo:
                         continue
