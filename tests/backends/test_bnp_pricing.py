@@ -3,8 +3,9 @@
 On seeded random networks every elementary s -> e path within the budget is enumerated and its
 reduced profit computed from the arc values (eq. 1 with the decay of the arrival times); the
 exact labelling with full ng-sets (elementary) must find the same maximum, with and without
-decay; the compiled loop must create the same labels as the Python forward loop; every bound a pricing call reports (``Priced.best``) must be at least that
-maximum; heuristic columns must be elementary and priced right.
+decay; the compiled loop must create the same labels as the Python forward loop; every bound a
+pricing call reports (``Priced.best``) must be at least that maximum; heuristic columns must be
+elementary and priced right.
 """
 
 from __future__ import annotations
