@@ -47,6 +47,7 @@ from taopdp.backends.alns.dense_search import solve_dense
 from taopdp.backends.alns.problem import FastProblem
 from taopdp.backends.alns.road_search import solve_road
 from taopdp.backends.base import Backend, RawSolution
+from taopdp.backends.bnp.network import COMPILERS
 from taopdp.backends.heuristic import evaluators
 from taopdp.backends.heuristic.search import Search
 from taopdp.backends.heuristic.start import start_routes
@@ -124,6 +125,14 @@ class AlnsBackend(Backend):
                         max_interior=self.max_interior, max_span=self.max_span)
         if search.dense is None:
             search.segments.step = problem.chain_step
+            if self.pool_every and all(type(t) in COMPILERS for t in data.declaration.objective):
+                # the single-route labelling of :mod:`.reopt` is compiled (bnp); its compile or
+                # cache load is not the search's time
+                from taopdp.backends.bnp.compiled import warm_up
+
+                t = time.perf_counter()
+                warm_up()
+                t0 += time.perf_counter() - t
         unreachable = problem.unreachable_uavs()
         if unreachable:
             msg = "; ".join(f"UAV {u!r}: shortest path {d:.1f} m > budget {b:.1f} m" if math.isfinite(d)

@@ -76,8 +76,10 @@ class BnpBackend(Backend):
         return None
 
     def _solve(self, data: ProblemData, options: SolveOptions) -> RawSolution:
+        from taopdp.backends.bnp.compiled import warm_up
         from taopdp.backends.bnp.search import BranchAndPrice
 
+        warm_up()                                 # numba's compile or cache load: not the search's time
         t0 = time.perf_counter()
         deadline = t0 + options.time_limit if options.time_limit is not None else math.inf
         if not data.uavs:

@@ -13,6 +13,7 @@ per label; this one a few µs.
 from __future__ import annotations
 
 import heapq
+import math
 import time
 
 import numba
@@ -188,6 +189,22 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
             n += 1
     return (PAR[:n].copy(), ARC[:n].copy(), n, np.array(end_label, dtype=np.int64),
             np.array(end_arc, dtype=np.int64), np.array(end_rc, dtype=np.float64), timed_out)
+
+
+def warm_up() -> None:
+    """Compile :func:`forward`, or load it from numba's cache, before a solve's clock starts.
+
+    The first call in a process costs about 25 s on a fresh checkout (compilation) and 1–2 s
+    after (loading the cache); called before the time limit starts, like the build of the problem
+    data, so that the limit is the search's. One call on a one-arc network with the argument types
+    :func:`~.pricing._compiled` passes; a no-op once ``forward`` has a signature.
+    """
+    if forward.signatures:
+        return
+    forward(np.array([0, 1, 1], dtype=np.int64), np.array([0], dtype=np.int64), np.array([1], dtype=np.int64),
+            np.array([1.0]), np.array([1.0]), np.array([0.0]), np.zeros(1, dtype=np.bool_), np.array([1.0, 0.0]),
+            np.zeros((2, 1), dtype=np.uint64), np.array([1.0, 0.0]), 1.0, 2.0, 2.0, 0.0, 0.0, 0, 1, False,
+            math.inf)
 
 
 @numba.njit(cache=True)
