@@ -40,9 +40,11 @@ def fleet(name: str, m: int | None):
     ``uav3`` a -> b and ``uav4`` b -> a beyond their two: on Sioux Falls a, b = 6, 24 (the other
     stops of ``instances/sioux-gv.json``), on Berlin the two vertices farthest apart by flight time
     among those with three or more neighbours other than the shipped UAVs' stops (a vertex of two
-    neighbours that two UAVs start from and end at has one pair left for the others, eq. 5)."""
+    neighbours that two UAVs start from and end at has one pair left for the others, eq. 5) for
+    which a plan of the four UAVs exists (:func:`has_plan`; the farthest pair, 169 and 107, has
+    none: Berlin's UAVs compete for the same bridges)."""
     from taopdp.backends.problem import shortest_times
-    from taopdp.instance import UAV, load_instance
+    from taopdp.instance import load_instance
 
     inst = load_instance(ROOT / "instances" / f"{name}.json")
     if m is None or m <= len(inst.uavs):
@@ -57,10 +59,35 @@ def fleet(name: str, m: int | None):
             near.setdefault(e.head, set()).add(e.tail)
         stops = {v for u in inst.uavs for v in (u.start, u.end)}
         ok = {v for v, n in near.items() if len(n) >= 3 and v not in stops}
-        far = ((t, v, w) for v in sorted(ok) for w, t in shortest_times(inst.network, u1.speed, v).items() if w in ok)
-        _, a, b = max(far, key=lambda x: (x[0], -x[1], -x[2]))
+        far = sorted(((t, v, w) for v in sorted(ok) for w, t in shortest_times(inst.network, u1.speed, v).items()
+                      if w in ok), key=lambda x: (-x[0], x[1], x[2]))
+        for _, a, b in far:
+            if has_plan(_with_pair(inst, a, b, m)):
+                break
+        else:
+            raise SystemExit(f"{name}: no pair of stops gives {m} UAVs a plan")
+    return _with_pair(inst, a, b, m)
+
+
+def _with_pair(inst, a: int, b: int, m: int):
+    """``inst`` with ``uav3`` a -> b and ``uav4`` b -> a beyond its UAVs, ``m`` in all."""
+    from taopdp.instance import UAV
+
+    u1 = inst.uavs[0]
     extra = (UAV("uav3", a, b, u1.speed, u1.budget), UAV("uav4", b, a, u1.speed, u1.budget))
     return replace(inst, name=f"{inst.name}-{m}", uavs=inst.uavs + extra[:m - len(inst.uavs)])
+
+
+def has_plan(inst) -> bool:
+    """Whether a taop-dp plan of all UAVs exists: every UAV's end within its budget, and bnp's
+    start (the quickest routes, else the arc-flow MILP of :mod:`taopdp.backends.bnp.flow`) does
+    not prove that the routes cannot share the graph (eq. 5)."""
+    from taopdp.backends.bnp.search import BranchAndPrice
+    from taopdp.backends.problem import ProblemData
+    from taopdp.formulations import get_formulation
+
+    data = ProblemData.build(inst, get_formulation("taop-dp").declare())
+    return all(b.feasible for b in data.uavs) and not BranchAndPrice(data, time.perf_counter() + 30.0, 0.0).infeasible
 
 
 def run(inst, formulation: str, limit: float) -> dict:

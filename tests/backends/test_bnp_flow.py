@@ -63,9 +63,9 @@ def test_loops_are_cut():
 
 
 def test_berlin_four_uavs_is_infeasible():
-    """Two UAVs 112 <-> 181 and two 169 <-> 107 on Berlin-Friedrichshain (``bench_bnp.py``'s
-    ``berlin-4``) share too few pairs: bnp proves at once that no plan exists (the strengthened
-    MILP agrees, ``highs`` backend, 1.8 s)."""
+    """Two UAVs 112 <-> 181 and two 169 <-> 107 on Berlin-Friedrichshain (the farthest pair of
+    stops, which ``bench_bnp.py``'s ``berlin-4`` skips for this reason) share too few pairs: bnp
+    proves at once that no plan exists (the strengthened MILP agrees, ``highs`` backend, 1.8 s)."""
     inst = load_instance(ROOT / "instances" / "berlin-friedrichshain.json")
     a = inst.uavs[0]
     uavs = (*inst.uavs, UAV("uav3", 169, 107, a.speed, a.budget), UAV("uav4", 107, 169, a.speed, a.budget))
