@@ -25,13 +25,11 @@ from taopdp.backends.bnp.network import COMPILERS, PricingNetwork
 from taopdp.backends.bnp.pricing import RC_EPS, OutOfTime, Pricer
 
 if TYPE_CHECKING:
-    from taopdp.backends.bnp.completion import CompletionBound
-
-if TYPE_CHECKING:
     import random
 
     from taopdp.backends.alns.operators import Touched
     from taopdp.backends.alns.pool import RoutePool
+    from taopdp.backends.bnp.completion import CompletionBound
     from taopdp.backends.heuristic.search import Search
     from taopdp.backends.heuristic.state import Problem, RouteState
     from taopdp.backends.problem import ProblemData
