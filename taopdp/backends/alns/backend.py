@@ -126,11 +126,11 @@ class AlnsBackend(Backend):
         if search.dense is None:
             search.segments.step = problem.chain_step
             if self.pool_every and all(type(t) in COMPILERS for t in data.declaration.objective):
-                # the single-route labelling of :mod:`.reopt` is compiled (bnp); its compile or
-                # cache load is not the search's time
+                # the single-route labelling of :mod:`.reopt` is compiled (bnp); numba's import
+                # and its compile or cache load are not the search's time
+                t = time.perf_counter()
                 from taopdp.backends.bnp.compiled import warm_up
 
-                t = time.perf_counter()
                 warm_up()
                 t0 += time.perf_counter() - t
         unreachable = problem.unreachable_uavs()

@@ -21,7 +21,7 @@ import numpy as np
 
 #: label arrays start with room for this many labels and double when full
 START_CAPACITY = 4096
-#: labels popped between two looks at the clock
+#: labels popped between two looks at the clock (the first label looks too)
 CLOCK_EVERY = 256
 
 
@@ -86,7 +86,9 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
         DONE[i] = True
         _insert(settled, count, V[i], i, P)
         steps += 1
-        if steps % CLOCK_EVERY == 0 and _clock() > deadline:
+        # the first label looks too, so one call (warm_up's) runs the object-mode clock, which
+        # numba compiles on its first run and does not cache
+        if steps % CLOCK_EVERY == 1 and _clock() > deadline:
             timed_out = True
             break
         rp = P[i]
