@@ -54,7 +54,8 @@ def run(case: str, backend: str, limit: float) -> dict:
 
 
 def table(rows: list[dict]) -> str:
-    """Markdown table, one line per (case, backend), with the gap to the best plan of the case."""
+    """Markdown table, one line per (case, backend) in :data:`CASES` and :data:`BACKENDS` order,
+    with the gap to the best plan of the case."""
     best: dict[str, float] = {}
     proven: dict[str, bool] = {}
     for r in rows:
@@ -67,7 +68,8 @@ def table(rows: list[dict]) -> str:
     def num(x, fmt="{:.6g}"):
         return "–" if x is None else fmt.format(x)
 
-    for r in rows:
+    order = {c: i for i, c in enumerate(CASES)}
+    for r in sorted(rows, key=lambda r: (order.get(r["case"], len(order)), list(BACKENDS).index(r["backend"]))):
         b = best.get(r["case"])
         to_best = None if r["objective"] is None or not b else (b - r["objective"]) / b
         ref = " (optimum)" if proven.get(r["case"]) and to_best is not None else ""
