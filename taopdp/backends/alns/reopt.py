@@ -211,6 +211,18 @@ def descend(search: Search, opt: RouteOptimiser, pool: RoutePool, deadline: floa
     return gained
 
 
+def rebuild(state: RouteState, opt: RouteOptimiser, pool: RoutePool, order: list[int], choice: int,
+            deadline: float, rng: random.Random) -> None:
+    """In ``order``, each route replaced by one of its ``choice`` best routes against the others
+    (drawn by ``rng``; every route found is pooled); a route with none found stays."""
+    for k in order:
+        cols = opt.best_routes(state, k, deadline)
+        for r in cols:
+            pool.offer(k, r)
+        if cols:
+            state.set_route(k, cols[rng.randrange(min(choice, len(cols)))])
+
+
 @dataclass(frozen=True)
 class Reoptimise:
     """Destroy-and-rebuild operator: ``drop`` random routes reset to shortest start–end paths
@@ -235,12 +247,7 @@ class Reoptimise:
         rest = [k for k in range(m) if k not in drop]
         order = [rng.choice(rest), *drop]
         rng.shuffle(order)
-        for k in order:
-            cols = self.opt.best_routes(state, k, self.deadline)
-            for r in cols:
-                self.pool.offer(k, r)
-            if cols:
-                state.set_route(k, cols[rng.randrange(min(self.choice, len(cols)))])
+        rebuild(state, self.opt, self.pool, order, self.choice, self.deadline, rng)
         return dict.fromkeys(order)
 
 
@@ -261,11 +268,6 @@ class Restart:
         state.set_routes(self.start)
         order = list(range(len(state.routes)))
         rng.shuffle(order)
-        for k in order:
-            cols = self.opt.best_routes(state, k, self.deadline)
-            for r in cols:
-                self.pool.offer(k, r)
-            if cols:
-                state.set_route(k, cols[rng.randrange(min(self.choice, len(cols)))])
+        rebuild(state, self.opt, self.pool, order, self.choice, self.deadline, rng)
         descend(search, self.opt, self.pool, self.deadline)
         return {}
