@@ -322,6 +322,16 @@ class Pricer:
         return paths, n
 
 
+def _to_root(par, arc, i: int) -> list[int]:
+    """The last arcs of label ``i``, its parent, ... up to the root label (last arc ``-1``): the
+    arcs of a forward label's path backwards, of a backward label's path forwards."""
+    arcs = []
+    while arc[i] >= 0:
+        arcs.append(arc[i])
+        i = par[i]
+    return arcs
+
+
 class _Compiled:
     """The labels of :func:`~.compiled.forward`: parents and last arcs, paths reaching e."""
 
@@ -330,11 +340,7 @@ class _Compiled:
 
     def path(self, i: int) -> tuple[int, ...]:
         """Arcs from s to label ``i``."""
-        arcs = []
-        while self.ARC[i] >= 0:
-            arcs.append(self.ARC[i])
-            i = self.PAR[i]
-        return tuple(reversed(arcs))
+        return tuple(reversed(_to_root(self.PAR, self.ARC, i)))
 
 
 def _compiled(pricer: Pricer, alpha: list[float], sigma: float, banned: frozenset[int], bound: CompletionBound,
@@ -481,11 +487,7 @@ class _Forward:
 
     def path(self, i: int) -> tuple[int, ...]:
         """Arcs from s to label ``i``."""
-        arcs = []
-        while self.ARC[i] >= 0:
-            arcs.append(self.ARC[i])
-            i = self.PAR[i]
-        return tuple(reversed(arcs))
+        return tuple(reversed(_to_root(self.PAR, self.ARC, i)))
 
 
 class _Backward:
@@ -608,8 +610,4 @@ class _Backward:
 
     def path(self, i: int) -> tuple[int, ...]:
         """Arcs from label ``i`` to e."""
-        arcs = []
-        while self.ARC[i] >= 0:
-            arcs.append(self.ARC[i])
-            i = self.PAR[i]
-        return tuple(arcs)
+        return tuple(_to_root(self.PAR, self.ARC, i))
