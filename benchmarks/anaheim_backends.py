@@ -160,29 +160,11 @@ def execute_limited(instance: Instance, gt: Any, run: Any, key: str = "", *, tim
                     policy_limits: dict[str, float] | None = None) -> dict[str, Any]:
     """``taopdp.experiments.grid.execute_run`` with ``time_limit`` seconds for every solve of the run
     (``policy_limits[run.policy]`` if given)."""
+    from taopdp.experiments.grid import execute_run
+
     time_limit = (policy_limits or {}).get(run.policy, time_limit)
-    import os
-    import socket
-    from dataclasses import asdict
-
-    from taopdp.experiments.grid import ROW_FORMAT
-
-    res = run_policy(instance, gt, run.policy, flights=run.flights, start=run.start, coverage=run.coverage,
-                     seed=run.seed, backend=run.backend, policy_params=run.params_dict() or None,
-                     options=SolveOptions(seed=run.seed, threads=1, time_limit=time_limit))
-    return {
-        "format": ROW_FORMAT, "version": 1, "key": key,
-        "run": asdict(run) | {"policy_params": run.params_dict()},
-        "time_limit": time_limit,
-        "mae": float(res.mae), "solver_time": float(res.solver_time), "wall_time": float(res.wall_time),
-        "driver_time": float(res.driver_time),
-        "observed_fraction": float(res.observed.mean()) if res.observed.size else 0.0,
-        "n_flights_flown": len(res.flights),
-        "mae_flight": [None if m is None or not math.isfinite(m) else float(m) for m in res.mae_flight],
-        "mae_interval": [float(x) for x in res.mae_interval],
-        "mae_edge": [float(x) for x in res.mae_edge],
-        "worker": f"{socket.gethostname()}:{os.getpid()}",
-    }
+    row = execute_run(instance, gt, run, key, SolveOptions(seed=run.seed, threads=1, time_limit=time_limit))
+    return row | {"time_limit": time_limit}
 
 
 def study(spec_path: Path, time_limit: float, out: Path, seeds: str | None, workers: int,

@@ -35,6 +35,7 @@ from taopdp.checkpoint import Checkpoint
 from taopdp.errors import TaopdpError
 from taopdp.experiments.spec import RunSpec, SpecError
 from taopdp.instance import Instance, instance_to_dict
+from taopdp.plan import SolveOptions
 from taopdp.simulation.dataset import GroundTruth
 
 log = logging.getLogger("taopdp.experiments")
@@ -130,12 +131,15 @@ class ResultCache:
 # ---------------------------------------------------------------------------------------------
 
 
-def execute_run(instance: Instance, gt: GroundTruth, run: RunSpec, key: str = "") -> dict[str, Any]:
-    """Run one cell and return its result row (JSON-serialisable; what the cache stores)."""
+def execute_run(instance: Instance, gt: GroundTruth, run: RunSpec, key: str = "",
+                options: SolveOptions | None = None) -> dict[str, Any]:
+    """Run one cell and return its result row (JSON-serialisable; what the cache stores);
+    ``options`` go to every solve (``None``: the driver's default)."""
     from taopdp.monitoring.driver import run_policy
 
     res = run_policy(instance, gt, run.policy, flights=run.flights, start=run.start, coverage=run.coverage,
-                     seed=run.seed, backend=run.backend, policy_params=run.params_dict() or None)
+                     seed=run.seed, backend=run.backend, policy_params=run.params_dict() or None,
+                     options=options)
     return {
         "format": ROW_FORMAT,
         "version": 1,
