@@ -8,6 +8,8 @@
 by ``δ`` with probability ``exp(−δ / T)``; ``T`` starts at ``start·|best|``, cools geometrically
 per iteration and is reheated by the search when it returns to the best plan. Temperatures follow
 the iteration count, not the clock, so that the same seed gives the same plan.
+
+:func:`loop_result`: what either ALNS loop (road graphs, dense TOP) returns when it stops.
 """
 
 from __future__ import annotations
@@ -16,8 +18,14 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+from taopdp.backends.base import RawSolution
+from taopdp.plan import TerminationCondition
+
 if TYPE_CHECKING:
     import random
+
+    from taopdp.backends.alns.pool import RoutePool
+    from taopdp.plan import Plan
 
 #: segment scores: new best plan, better than the current plan, accepted though not better
 SCORES = {"best": 33.0, "better": 9.0, "accepted": 13.0, "rejected": 0.0}
@@ -110,3 +118,13 @@ def iteration_outcome(new_best: bool, accepted: bool, improved: bool) -> str:
     if not accepted:
         return "rejected"
     return "better" if improved else "accepted"
+
+
+def loop_result(ok: bool, plan: Plan, value: float, log: list[str], iterations: int, found_at: float,
+                mips: int, pool: RoutePool | None) -> RawSolution:
+    """The solution of a finished ALNS loop: ``TIME_LIMIT`` unless it stopped at its patience
+    (``ok``), with the iteration count, the time to the best plan and the pool MIPs in ``info``."""
+    term = TerminationCondition.TIME_LIMIT if not ok else TerminationCondition.COMPLETED
+    return RawSolution(term, plan=plan, solver_objective=value, log="\n".join(log),
+                       info={"iterations": iterations, "time_to_best": found_at, "pool_mips": mips,
+                             "pool_routes": len(pool) if pool is not None else 0})

@@ -12,12 +12,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome
+from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome, loop_result
 from taopdp.backends.alns.dense import DESTROY as DENSE_DESTROY
 from taopdp.backends.alns.dense import DenseEngine
 from taopdp.backends.alns.pool import MIP_RESERVE, RoutePool
 from taopdp.backends.base import RawSolution
-from taopdp.plan import TerminationCondition
 
 if TYPE_CHECKING:
     from taopdp.backends.alns.backend import AlnsBackend
@@ -121,7 +120,4 @@ def solve_dense(backend: AlnsBackend, search: Search, declared: Formulation, rou
     value = declared.evaluate(problem.instance, plan)
     log.append(f"{it} iterations; best {value:g} found after {found_at:.3f} s; "
                f"destroy weights {[round(w, 2) for w in wheel.weights]}")
-    term = TerminationCondition.TIME_LIMIT if not ok else TerminationCondition.COMPLETED
-    return RawSolution(term, plan=plan, solver_objective=value, log="\n".join(log),
-                       info={"iterations": it, "time_to_best": found_at, "pool_mips": mips,
-                             "pool_routes": len(pool) if pool is not None else 0})
+    return loop_result(ok, plan, value, log, it, found_at, mips, pool)

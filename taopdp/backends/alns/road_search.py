@@ -25,7 +25,7 @@ import time
 from typing import TYPE_CHECKING
 
 from taopdp.backends.alns import operators
-from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome
+from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome, loop_result
 from taopdp.backends.alns.pool import MIP_RESERVE, RoutePool, route_valuer
 from taopdp.backends.alns.problem import FastProblem
 from taopdp.backends.alns.reopt import Reoptimise, Restart, descend, generate, route_optimiser
@@ -33,7 +33,6 @@ from taopdp.backends.base import RawSolution
 from taopdp.backends.heuristic.acceptance import ThresholdAcceptance
 from taopdp.backends.heuristic.perturbation import Ruin
 from taopdp.backends.heuristic.search import Search, iterated_local_search
-from taopdp.plan import TerminationCondition
 
 if TYPE_CHECKING:
     from taopdp.backends.alns.backend import AlnsBackend
@@ -205,7 +204,4 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
     log.append(f"{it} iterations; best {best:.6f} found after {found_at:.3f} s; "
                f"destroy weights {[round(w, 2) for w in dwheel.weights]}, "
                f"repair weights {[round(w, 2) for w in rwheel.weights]}")
-    term = TerminationCondition.TIME_LIMIT if not ok else TerminationCondition.COMPLETED
-    return RawSolution(term, plan=best_plan, solver_objective=best, log="\n".join(log),
-                       info={"iterations": it, "time_to_best": found_at, "pool_mips": mips,
-                             "pool_routes": len(pool) if pool is not None else 0})
+    return loop_result(ok, best_plan, best, log, it, found_at, mips, pool)
