@@ -37,6 +37,7 @@ from taopdp.backends.heuristic.search import Search, iterated_local_search
 if TYPE_CHECKING:
     from taopdp.backends.alns.backend import AlnsBackend
     from taopdp.formulations.base import Formulation
+    from taopdp.plan import Plan
 
 #: share of the time limit one exact single-route labelling may take (:mod:`~.reopt`)
 EXACT_SHARE = 0.1
@@ -78,6 +79,18 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
     anneal = Annealing(backend.start, backend.cooling)
     anneal.reheat(best)
     eps, state = problem.eps, search.state
+
+    def take(plan: Plan, true: float, what: str) -> bool:
+        """``plan`` (of true value ``true``, the route state's) becomes the best plan if it beats
+        it; logged as ``what``. ``True`` if it did."""
+        nonlocal best, best_plan, best_routes, found_at
+        if true <= best + eps:
+            return False
+        best, best_plan, best_routes = true, plan, state.copy_routes()
+        found_at = time.perf_counter() - t0
+        log.append(f"{what} {best:.6f} after {found_at:.3f} s")
+        return True
+
     valuer = route_valuer(search.objective, problem) if backend.pool_every else None
     pool = RoutePool(problem, valuer) if valuer is not None else None
     reserve = min(backend.mip_share * limit, MIP_RESERVE) if pool is not None else 0.0
@@ -88,12 +101,7 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
         pool.add(state.routes)
         if descend(search, opt, pool, deadline - reserve):
             plan = search.plan()
-            true = evaluate(plan)
-            if true > best + eps:
-                best, best_plan, best_routes = true, plan, state.copy_routes()
-                found_at = time.perf_counter() - t0
-                log.append(f"route re-optimisation {best:.6f} after {found_at:.3f} s")
-            else:
+            if not take(plan, evaluate(plan), "route re-optimisation"):
                 state.set_routes(best_routes)
         destroy += (*(Reoptimise(opt, pool, drop, choice, deadline - reserve) for drop, choice in REOPTIMISE),
                     Restart(opt, pool, routes, RESTART_CHOICE, deadline - reserve))
@@ -104,7 +112,7 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
         """``rounds`` rounds of column generation (until ``cg_until``), then the set-packing MIP
         over the pool (until ``until``); when its plan beats the best plan, the search goes on
         from it (else it stays where it is). ``True`` if it gave a new best plan."""
-        nonlocal best, best_plan, best_routes, found_at, cur, mips
+        nonlocal cur, mips
         if pool is None or valuer is None:
             return False
         pool.add(state.routes)
@@ -121,14 +129,8 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
         state.set_routes(got[1])
         search.improve(False, until)
         plan = search.plan()
-        true = evaluate(plan)
         cur = search.value()
-        if true <= best + eps:
-            return False
-        best, best_plan, best_routes = true, plan, state.copy_routes()
-        found_at = time.perf_counter() - t0
-        log.append(f"pool MIP {mips} ({len(pool)} routes): {best:.6f} after {found_at:.3f} s")
-        return True
+        return take(plan, evaluate(plan), f"pool MIP {mips} ({len(pool)} routes):")
 
     if opt is not None and pool is not None:
         cg_until = min(deadline - reserve, time.perf_counter() + CG_SHARE * limit)
@@ -143,11 +145,7 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
             restarts += 1
             if search.value() > best + eps:
                 plan = search.plan()
-                true = evaluate(plan)
-                if true > best + eps:
-                    best, best_plan, best_routes = true, plan, state.copy_routes()
-                    found_at = time.perf_counter() - t0
-                    log.append(f"restart {restarts}: {best:.6f} after {found_at:.3f} s")
+                take(plan, evaluate(plan), f"restart {restarts}:")
         state.set_routes(best_routes)
         cur = search.value()
     it = stale = 0
@@ -182,11 +180,8 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
                 val = search.value()
                 plan = search.plan()
                 true = evaluate(plan)
-            if true > best + eps:
-                best, best_plan, best_routes, stale = true, plan, state.copy_routes(), 0
-                found_at = time.perf_counter() - t0
-                log.append(f"iteration {it}: {best:.6f} after {found_at:.3f} s")
-                new_best = True
+            if take(plan, true, f"iteration {it}:"):
+                stale, new_best = 0, True
         accepted = anneal(val, cur, rng)
         outcome = iteration_outcome(new_best, accepted, val > cur + eps)
         if accepted:
