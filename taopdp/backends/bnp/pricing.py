@@ -357,11 +357,17 @@ def _compiled(pricer: Pricer, alpha: list[float], sigma: float, banned: frozense
     closed = np.zeros(net.n_arcs, dtype=np.bool_)
     if banned:
         closed[list(banned)] = True
-    par, arc, _, e_lab, e_arc, e_rc, timed_out = forward(
-        pricer.out_ptr, pricer.out_arc, pricer.head_index, pricer.dt, np.asarray(alpha, dtype=np.float64),
-        pricer.beta, closed, pricer.to_end, ng, np.asarray(bound.ub), bound.inv, net.bounds.limit,
-        net.bounds.prune, sigma + RC_EPS, sigma, pricer.index[net.start], pricer.index[net.end],
-        net.start == net.end and pricer.pair_once, deadline)
+    try:
+        par, arc, _, e_lab, e_arc, e_rc, timed_out = forward(
+            pricer.out_ptr, pricer.out_arc, pricer.head_index, pricer.dt, np.asarray(alpha, dtype=np.float64),
+            pricer.beta, closed, pricer.to_end, ng, np.asarray(bound.ub), bound.inv, net.bounds.limit,
+            net.bounds.prune, sigma + RC_EPS, sigma, pricer.index[net.start], pricer.index[net.end],
+            net.start == net.end and pricer.pair_once, deadline)
+    except SystemError as exc:
+        # a Ctrl-C lands in the loop's object-mode clock, and numba turns it into a SystemError
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            raise KeyboardInterrupt from None
+        raise
     if timed_out:
         raise OutOfTime
     return _Compiled(par, arc, list(zip(e_lab.tolist(), e_arc.tolist(), e_rc.tolist(), strict=True)))
