@@ -37,6 +37,11 @@ def experiment_cmd(
                                                   callback=percentages(many=True))] = None,
     seeds: Annotated[str | None, typer.Option(help="comma list of seeds")] = None,
     backends: Annotated[str | None, typer.Option(help="comma list of backends (enum, cpsat, …)")] = None,
+    time_limit: Annotated[float | None, typer.Option("--time-limit", help="seconds per solve in every run, "
+                                                                          "over the spec's time limits "
+                                                                          "(default: the spec's, else each "
+                                                                          "backend's own)",
+                                                     callback=positive("seconds"))] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="output directory (refused if it "
                                                                        "holds results of other settings, "
                                                                        "see --force)")] = None,
@@ -111,6 +116,7 @@ def experiment_cmd(
         coverages=new_coverages,
         seeds=parse_ints(seeds, "seeds") if seeds else None,
         backends=parse_list(backends, "backends") if backends else None,
+        time_limit=time_limit,
     )
     variant = own is not None and settings_hash(grid) != settings_hash(own)
     out = output or (default_output(grid) / settings_hash(grid) if variant else default_output(grid))
@@ -120,9 +126,14 @@ def experiment_cmd(
     check_folder(cache, "--cache")
     guard_settings(out, grid, force=force)
     console = Console(stderr=True)
+    per_policy = ", ".join(f"{p} {t:g} s" for p, t in grid.policy_time_limits.items())
+    if grid.time_limit is not None:
+        limits = f"; {grid.time_limit:g} s per solve" + (f" ({per_policy})" if per_policy else "")
+    else:
+        limits = f"; {per_policy} per solve, the others at the backend's default limit" if per_policy else ""
     typer.echo(f"grid {grid.name!r}: {len(grid.scenarios)} scenarios × {len(grid.policies)} policies × "
                f"{len(grid.coverages)} coverages × {len(grid.seeds)} seeds × {len(grid.backends)} backends "
-               f"= {grid.n_runs} runs of {grid.flights} flights")
+               f"= {grid.n_runs} runs of {grid.flights} flights{limits}")
     from taopdp.instance import load_instance as _load_instance
 
     typer.echo(f"decay c = {_load_instance(resolve(grid.instance)).decay:g} s "

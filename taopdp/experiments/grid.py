@@ -3,7 +3,8 @@
 Every run is :func:`taopdp.monitoring.driver.run_policy` for one :class:`~taopdp.experiments.spec.RunSpec`.
 Its result row (MAE, timings, per-flight / per-interval / per-edge MAE) is cached on disk under the
 run key — a hash of everything the run depends on: instance, ground-truth content, policy with its
-parameters, coverage, seed, backend, flights, start — one JSON line per finished run in the cache's
+parameters, coverage, seed, backend, flights, start, and the time limit per solve when the spec
+sets one — one JSON line per finished run in the cache's
 :class:`~taopdp.checkpoint.Checkpoint` file, appended by the client as each run completes. A re-run,
 or a grid interrupted and started again, only executes the runs whose row is missing.
 
@@ -25,7 +26,7 @@ import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -67,8 +68,12 @@ def _sha(obj: Any) -> str:
 
 
 def run_key(run: RunSpec, instance_hash: str, dataset_hash: str, policy_dict: dict[str, Any]) -> str:
-    """Hash (24 hex digits) of the run's inputs; equal inputs → equal key, on any machine."""
-    return _sha({
+    """Hash (24 hex digits) of the run's inputs; equal inputs → equal key, on any machine.
+
+    The time limit enters only when set, so the runs at the backends' default limits keep the keys
+    of the caches written before the spec had a ``time_limit``."""
+    limit = {} if run.time_limit is None else {"time_limit": round(float(run.time_limit), 6)}
+    return _sha(limit | {
         "v": KEY_VERSION,
         "instance": instance_hash,
         "dataset": dataset_hash,
@@ -134,9 +139,12 @@ class ResultCache:
 def execute_run(instance: Instance, gt: GroundTruth, run: RunSpec, key: str = "",
                 options: SolveOptions | None = None) -> dict[str, Any]:
     """Run one cell and return its result row (JSON-serialisable; what the cache stores);
-    ``options`` go to every solve (``None``: the driver's default)."""
+    ``options`` go to every solve (``None``: the driver's default, ``SolveOptions(seed=run.seed,
+    threads=1)``), with the run's ``time_limit`` when it has one."""
     from taopdp.monitoring.driver import run_policy
 
+    if run.time_limit is not None:
+        options = replace(options or SolveOptions(seed=run.seed, threads=1), time_limit=run.time_limit)
     res = run_policy(instance, gt, run.policy, flights=run.flights, start=run.start, coverage=run.coverage,
                      seed=run.seed, backend=run.backend, policy_params=run.params_dict() or None,
                      options=options)

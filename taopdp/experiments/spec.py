@@ -24,6 +24,10 @@ ground-truth dataset, and every run of the grid lasts ``flights`` GV legs. The s
     [policy_coverages]                             # optional: a policy at a subset of the coverages
     info-gain = [0, 100]
 
+    time_limit = 10                                # optional: seconds per solve (default: the backend's)
+    [policy_time_limits]                           # optional: a policy's own limit, seconds
+    otop-rv = 30
+
     [paper]                                        # optional reference table (mean MAE per coverage)
     ours = [4.908, 4.718, 4.490, 4.381, 4.123]
 """
@@ -70,6 +74,8 @@ class RunSpec:
     backend: str
     flights: int
     policy_params: tuple[tuple[str, Any], ...] = ()
+    #: seconds per solve (``None``: the backend's default limit)
+    time_limit: float | None = None
 
     def params_dict(self) -> dict[str, Any]:
         return dict(self.policy_params)
@@ -93,6 +99,10 @@ class GridSpec:
     description: str = ""
     #: optional: policy -> the coverages (fractions) it runs at (default: all of ``coverages``)
     policy_coverages: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    #: optional: seconds per solve of every run (``None``: each backend's default limit)
+    time_limit: float | None = None
+    #: optional: policy -> its own seconds per solve (over ``time_limit``)
+    policy_time_limits: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if isinstance(self.flights, bool) or not isinstance(self.flights, int) or self.flights < 1:
@@ -119,6 +129,14 @@ class GridSpec:
             if extra or not covs:
                 raise SpecError(f"policy_coverages.{pol}: needs a non-empty subset of the coverages, "
                                 f"got {[100 * c for c in covs]}")
+        for where, limit in [("time_limit", self.time_limit),
+                             *((f"policy_time_limits.{p}", t) for p, t in self.policy_time_limits.items())]:
+            if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float))
+                                      or not (math.isfinite(limit) and limit > 0)):
+                raise SpecError(f"{where}: expected seconds > 0, got {limit!r}")
+        for pol in self.policy_time_limits:
+            if pol not in self.policies:
+                raise SpecError(f"policy_time_limits.{pol}: not one of the grid's policies {list(self.policies)}")
         for pol in self.paper:
             if len(self.paper[pol]) != len(self.coverages):
                 raise SpecError(f"paper.{pol}: needs one value per coverage ({len(self.coverages)}), "
@@ -137,6 +155,11 @@ class GridSpec:
         """Coverages ``policy`` runs at (``policy_coverages``, else all)."""
         return tuple(c for c in self.coverages if c in self.policy_coverages.get(policy, self.coverages))
 
+    def time_limit_for(self, policy: str) -> float | None:
+        """Seconds per solve in the runs of ``policy`` (``policy_time_limits``, else ``time_limit``)."""
+        limit = self.policy_time_limits.get(policy, self.time_limit)
+        return None if limit is None else float(limit)
+
     @property
     def n_runs(self) -> int:
         per_pol = sum(len(self.seeds_for(c)) for p in self.policies for c in self.coverages_for(p))
@@ -148,20 +171,27 @@ class GridSpec:
         for sc in self.scenarios:
             for pol in self.policies:
                 params = tuple(sorted(self.policy_params.get(pol, {}).items()))
+                limit = self.time_limit_for(pol)
                 for cov in self.coverages_for(pol):
                     for seed in self.seeds_for(cov):
                         for be in self.backends:
-                            out.append(RunSpec(sc.name, sc.start, pol, cov, seed, be, self.flights, params))
+                            out.append(RunSpec(sc.name, sc.start, pol, cov, seed, be, self.flights, params,
+                                               limit))
         return out
 
     def with_overrides(self, **kw: Any) -> GridSpec:
         """This spec with the non-``None`` keyword values replaced (CLI flags over the file);
-        ``policy_coverages`` keeps the policies and coverages that remain."""
+        ``policy_coverages`` and ``policy_time_limits`` keep the policies (and coverages) that
+        remain, and a new ``time_limit`` replaces every policy's own limit."""
         kw = {k: v for k, v in kw.items() if v is not None}
+        pols = kw.get("policies", self.policies)
         if "policy_coverages" not in kw:
-            pols, covs = kw.get("policies", self.policies), kw.get("coverages", self.coverages)
+            covs = kw.get("coverages", self.coverages)
             pc = {p: tuple(c for c in cs if c in covs) for p, cs in self.policy_coverages.items() if p in pols}
             kw["policy_coverages"] = {p: cs for p, cs in pc.items() if cs}
+        if "policy_time_limits" not in kw:
+            kw["policy_time_limits"] = ({} if "time_limit" in kw else
+                                        {p: t for p, t in self.policy_time_limits.items() if p in pols})
         return replace(self, **kw)
 
 
@@ -180,7 +210,8 @@ def scenario_starts(count: int, spacing: float, first: float = 0.0) -> tuple[Sce
 # ---------------------------------------------------------------------------------------------
 
 _TOP = ("name", "description", "instance", "dataset", "flights", "policies", "coverages", "seeds",
-        "backends", "scenarios", "policy_params", "paper", "policy_coverages")
+        "backends", "scenarios", "policy_params", "paper", "policy_coverages", "time_limit",
+        "policy_time_limits")
 
 
 def load_spec(path: str | Path) -> GridSpec:
@@ -296,6 +327,9 @@ def spec_from_dict(data: dict[str, Any], base: Path | None = None) -> GridSpec:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise SpecError("description: expected a string")
+    ptl = data.get("policy_time_limits", {})
+    if not isinstance(ptl, dict):
+        raise SpecError("policy_time_limits: expected a table of policy = seconds")
     return GridSpec(
         name=need("name", str),
         instance=_resolve(need("instance", str), base),
@@ -310,6 +344,8 @@ def spec_from_dict(data: dict[str, Any], base: Path | None = None) -> GridSpec:
         paper=paper_t,
         description=description,
         policy_coverages={k: tuple(float(c) / 100.0 for c in v) for k, v in pc.items()},
+        time_limit=data.get("time_limit"),
+        policy_time_limits=dict(ptl),
     )
 
 
