@@ -38,6 +38,16 @@ def test_checkout_sioux_falls_folder_is_the_packaged_one():
         assert (here / p.name).read_bytes() == p.read_bytes(), p.name
 
 
+def test_checkout_anaheim_files_are_the_packaged_ones():
+    """data/tntp/Anaheim holds the importer's node coordinates and the packaged TNTP files."""
+    shipped = data_path("tntp", "Anaheim")
+    here = ROOT / "data" / "tntp" / "Anaheim"
+    for p in shipped.glob("*"):
+        if p.name != "SOURCE.md":
+            assert (here / p.name).read_bytes() == p.read_bytes(), p.name
+    assert (here / "anaheim_nodes.geojson").is_file()
+
+
 def test_package_data_is_found_inside_the_package():
     assert data_path().resolve() == (Path(library.__file__).parent / "data").resolve()
     assert library.path("sioux").resolve().is_relative_to(data_path().resolve())
