@@ -170,6 +170,9 @@ def experiment_cmd(
     typer.echo(f"{len(result.rows)} of {len(result.runs)} runs finished ({result.executed} executed, "
                f"{result.cached} from the cache) in {result.wall_time:.1f} s on {result.workers} "
                f"worker(s){rate}")
+    if result.stale:
+        typer.echo(f"warning: {len(result.stale)} of the cached runs were made by another version or settings "
+                   f"of their backend ({_stamps(result)}); --fresh repeats every run", err=True)
     if "table_md" in paths:
         typer.echo(paths["table_md"].read_text())
     typer.echo(f"written to {out}: " + ", ".join(sorted(p.name for p in paths.values())))
@@ -179,6 +182,21 @@ def experiment_cmd(
                        f"{run.backend}: {msg}", err=True)
         typer.echo(f"{len(result.failures)} run(s) failed", err=True)
         raise typer.Exit(1)
+
+
+def _stamps(result) -> str:
+    """``alns 3 → 4``: the backend versions of the stale cached rows against the current ones."""
+    from taopdp.experiments.grid import backend_stamp
+
+    rows = {r["key"]: r for r in result.rows}
+    pairs = set()
+    for key in result.stale:
+        old = rows[key]["backend_stamp"]
+        new = backend_stamp(old["name"])
+        what = (f"version {old['version'] or '?'} → {new['version'] or '?'}" if old["version"] != new["version"]
+                else "other settings")
+        pairs.add(f"{old['name']} {what}")
+    return ", ".join(sorted(pairs))
 
 
 def _paper_on(paper: dict[str, tuple[float, ...]], old: tuple[float, ...],

@@ -6,7 +6,10 @@ run key — a hash of everything the run depends on: instance, ground-truth cont
 parameters, coverage, seed, backend, flights, start, and the time limit per solve when the spec
 sets one — one JSON line per finished run in the cache's
 :class:`~taopdp.checkpoint.Checkpoint` file, appended by the client as each run completes. A re-run,
-or a grid interrupted and started again, only executes the runs whose row is missing.
+or a grid interrupted and started again, only executes the runs whose row is missing. The key does
+not hold the backend's code: each row records the backend's version and settings
+(:func:`backend_stamp`), and a cached row made by another one is reported
+(:attr:`GridResult.stale`), not silently taken for the current backend's.
 
 The instance and the ground truth are sent to the workers once (``client.scatter(...,
 broadcast=True)``) and every task refers to them, so a task carries only its small ``RunSpec``.
@@ -131,6 +134,15 @@ class ResultCache:
         return sorted(self._loaded())
 
 
+def backend_stamp(name: str) -> dict[str, Any]:
+    """The backend ``name`` as a result row records it: its version and the settings that change
+    results (:meth:`~taopdp.backends.base.Backend.settings`)."""
+    from taopdp.backends import get_backend
+
+    be = get_backend(name)
+    return {"name": name, "version": be.version(), "settings": be.settings()}
+
+
 # ---------------------------------------------------------------------------------------------
 # one run (executed on a worker)
 # ---------------------------------------------------------------------------------------------
@@ -153,6 +165,7 @@ def execute_run(instance: Instance, gt: GroundTruth, run: RunSpec, key: str = ""
         "version": 1,
         "key": key,
         "run": asdict(run) | {"policy_params": run.params_dict()},
+        "backend_stamp": backend_stamp(run.backend),
         "mae": float(res.mae),
         "solver_time": float(res.solver_time),
         "wall_time": float(res.wall_time),
@@ -207,6 +220,9 @@ class GridResult:
     wall_time: float
     workers: int
     failures: list[tuple[RunSpec, str]] = field(default_factory=list)
+    #: keys of the cached rows whose backend had another version or settings than it has now
+    #: (rows that record none, from older caches, are not counted)
+    stale: list[str] = field(default_factory=list)
 
     @property
     def runs_per_minute(self) -> float:
@@ -315,6 +331,11 @@ def run_grid(
             if row is not None:
                 rows[k] = row
     n_cached = len(rows)
+    stamps = {name: backend_stamp(name) for name in {r.backend for r in runs}}
+    stale = [k for r, k in zip(runs, keys, strict=True)
+             if k in rows and rows[k].get("backend_stamp", stamps[r.backend]) != stamps[r.backend]]
+    if stale:
+        log.warning("%d cached run(s) were made by another version or settings of their backend", len(stale))
     todo = [(r, k) for r, k in zip(runs, keys, strict=True) if k not in rows]
     total = len(runs)
     if on_start:
@@ -349,7 +370,7 @@ def run_grid(
     ordered = [rows[k] for k in keys if k in rows]
     edge_ids = tuple(e.id for e in instance.network.edges)
     return GridResult(runs, keys, ordered, edge_ids, executed, n_cached, time.perf_counter() - t0,
-                      n_workers, failures)
+                      n_workers, failures, stale)
 
 
 def _run_dask(todo, instance, gt, client, scheduler, workers, processes, run_fn, finish, failures,
