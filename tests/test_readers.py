@@ -247,6 +247,20 @@ def test_find_tntp_files_reads_the_readme_units(tmp_path):
     assert (f.crs, f.source) == ("xy", "guess")        # state-plane feet are out of lon/lat range
 
 
+@pytest.mark.parametrize(("net", "node", "trips"), [
+    ("Birmingham_Net.tntp", "Birmingham_Nodes.tntp", "Birmingham_Trips.tntp"),       # capitals, plural
+    ("Goldcoast_network_2016_01.tntp", "Goldcoast_nodes_2016_01.tntp", "Goldcoast_trips_2016_01.tntp"),
+])
+def test_find_tntp_files_takes_the_collections_other_file_names(tmp_path, net, node, trips):
+    """File names of the TransportationNetworks collection beside ``NAME_net.tntp``/``NAME_node.tntp``."""
+    src = TNTP / "Chicago-Sketch"
+    shutil.copy(src / "ChicagoSketch_net.tntp", tmp_path / net)
+    shutil.copy(src / "ChicagoSketch_node.tntp", tmp_path / node)
+    (tmp_path / trips).write_text("")
+    f = find_tntp_files(tmp_path)
+    assert (f.net_file.name, f.node_file.name) == (net, node)
+
+
 def test_find_tntp_files_errors(tmp_path):
     with pytest.raises(InstanceError, match="not a directory"):
         find_tntp_files(tmp_path / "nowhere")

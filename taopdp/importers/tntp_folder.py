@@ -86,8 +86,10 @@ def _zones_are_centroids(net_file: Path) -> bool:
 def find_tntp_files(folder: str | os.PathLike[str]) -> TntpFiles:
     """Find the net and node-coordinate files in a TNTP folder and guess how to read them.
 
-    The net file is the one ``*_net.tntp``; the node file is ``*_node.tntp`` or, failing that, a
-    ``*.geojson`` point collection. Units come from :data:`KNOWN_TNTP` for the networks shipped in
+    The net file is the one ``*_net.tntp`` (else the one ``*_network*.tntp`` or ``*_net_*.tntp``,
+    case-insensitive, as in Gold Coast's ``Goldcoast_network_2016_01.tntp``); the node file is
+    ``*_node.tntp`` or ``*_nodes.tntp`` (else a ``.tntp`` with ``_node`` in its name), or, failing
+    that, a ``*.geojson`` point collection. Units come from :data:`KNOWN_TNTP` for the networks shipped in
     ``data/tntp``, else from the README's ``## Units`` section (``Coordinates: ..., feet``,
     ``Distance: miles``), else from the coordinate ranges (``lonlat`` when every x is in
     [-180, 180] and every y in [-90, 90] — planar coordinates near the origin pass this test
@@ -104,13 +106,16 @@ def find_tntp_files(folder: str | os.PathLike[str]) -> TntpFiles:
     if not folder.is_dir():
         raise InstanceError(str(folder), "", "not a directory (expected a TNTP network folder)")
     files = sorted(p for p in folder.iterdir() if p.is_file())
-    nets = [p for p in files if p.name.lower().endswith("_net.tntp")]
+    tntp = [p for p in files if p.suffix.lower() == ".tntp"]
+    nets = ([p for p in tntp if p.name.lower().endswith("_net.tntp")]
+            or [p for p in tntp if any(w in p.stem.lower() for w in ("_network", "_net_"))])
     if len(nets) != 1:
         found = ", ".join(p.name for p in nets) or "none"
         raise InstanceError(str(folder), "net file", f"expected exactly one *_net.tntp, found {found}")
     net = nets[0]
-    stem = net.name[: -len("_net.tntp")]
-    nodes = [p for p in files if p.name.lower().endswith("_node.tntp")]
+    stem = net.name[: -len("_net.tntp")] if net.name.lower().endswith("_net.tntp") else net.stem
+    nodes = ([p for p in tntp if p.name.lower().endswith(("_node.tntp", "_nodes.tntp"))]
+             or [p for p in tntp if "_node" in p.stem.lower() and p != net])
     if not nodes:
         nodes = [p for p in files if p.suffix.lower() == ".geojson" and "node" in p.name.lower()] or \
                 [p for p in files if p.suffix.lower() == ".geojson"]
