@@ -18,7 +18,7 @@ from brute_force import brute_force_optimum
 from tiny_instances import random_instance
 
 from taopdp.backends import get_backend
-from taopdp.backends.alns import AlnsBackend, operators
+from taopdp.backends.alns import AlnsBackend, dense_jit, operators
 from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome
 from taopdp.backends.alns.backend import default_time_limit
 from taopdp.backends.alns.dense import DESTROY as DENSE_DESTROY
@@ -175,7 +175,7 @@ def _engine(path: Path):
 
 
 def _check_engine(inst, search, engine) -> None:
-    """Budgets, vertex-once, cached lengths / free set against a recount, value = evaluate."""
+    """Budgets, vertex-once, lengths / free set against a recount, value = evaluate."""
     form = get_formulation("top")
     search.state.set_routes(engine.export())
     plan = search.plan()
@@ -187,10 +187,6 @@ def _check_engine(inst, search, engine) -> None:
     assert (engine.free == fresh.free).all()
     depots = sum(inst.prizes.get(v, 0.0) for v in inst.depots)
     assert engine.value() + depots == pytest.approx(value)
-    for k in range(len(engine.routes)):                   # cached insertion costs are current
-        cached = engine._delta(k)
-        engine.delta[k] = None
-        assert cached == pytest.approx(engine._delta(k))
 
 
 @pytest.mark.parametrize("op", DENSE_DESTROY, ids=lambda f: f.__name__)
@@ -212,21 +208,27 @@ def test_dense_engine_keeps_every_rule(op):
 
 
 def test_dense_local_search_moves():
-    """2-opt / or-opt, replacement, relocation and 2-opt* each keep the rules and never
-    lengthen (2-opt / or-opt, relocation, 2-opt*) or lose prize (replacement)."""
+    """2-opt / or-opt, replacement, relocation and 2-opt* (compiled, :mod:`.dense_jit`) each keep
+    the rules and never lengthen (2-opt / or-opt, relocation, 2-opt*) or lose prize (replacement)."""
     inst, search, engine = _engine(CHAO / "p4.3.e.txt")
-    engine.fill(np.random.default_rng(0), 1.0)
-    for k in range(len(engine.routes)):
-        before = engine.length[k]
-        engine.two_opt(k)
-        assert engine.length[k] <= before + 1e-9
+    R, cnt, length, budget = engine.pack()
+    dense_jit.fill(engine.D, engine.cand, engine.cprize, R, cnt, length, budget, engine.free,
+                   np.ones(len(engine.cand), dtype=bool), 1.0, 1.0, engine.tiny, np.zeros(len(cnt), dtype=bool))
+    for k in range(len(cnt)):
+        before = length[k]
+        dense_jit.two_opt(engine.D, R, cnt, length, k)
+        assert length[k] <= before + 1e-9
+        engine.unpack(R, cnt, length)
         value = engine.value()
-        engine.replace(k)
+        dense_jit.replace(engine.D, engine.cand, engine.cpos, engine.cprize, R, cnt, length, budget, engine.free, k)
+        engine.unpack(R, cnt, length)
         assert engine.value() >= value
-    total = sum(engine.length)
-    while engine.relocate() or engine.cross():
-        assert sum(engine.length) < total
-        total = sum(engine.length)
+    total = length.sum()
+    while dense_jit.relocate(engine.D, R, cnt, length, budget)[0] >= 0 or \
+            dense_jit.cross(engine.D, R, cnt, length, budget)[0] >= 0:
+        assert length.sum() < total
+        total = length.sum()
+    engine.unpack(R, cnt, length)
     _check_engine(inst, search, engine)
 
 

@@ -1,20 +1,26 @@
-"""The dense (TOP) engine of ``alns`` (taopdp.backends.alns.dense) against plain recounts.
+"""The compiled moves of the dense (TOP) engine of ``alns`` (taopdp.backends.alns.dense_jit)
+against plain scans in Python.
 
-``DenseEngine.replace`` picks the best exchange of a visited vertex for a free one from the three
-cheapest insertion positions per candidate; here it is checked against a scan of every
-(removed vertex, position, candidate) triple. ``DenseEngine.insert`` updates the cached insertion
-costs of the route in place; here they are checked against a recount after every insertion.
+Each move runs on a random plan (noisy fills after random removals on Chao instances) and is
+checked against a scan of every alternative: the exchange ``replace`` makes gains what the best
+(removed vertex, position, candidate) triple gains; after ``fill`` no free candidate fits
+anywhere; after ``two_opt`` no reversal and no single-vertex move shortens the route; after
+``relocate`` / ``cross`` none of their moves shortens the plan; ``improve`` reaches a plan none
+of these moves changes. Every plan keeps the budgets and the vertex-once rule, and the packed
+lengths equal a recount.
 """
 
 from __future__ import annotations
 
 import math
 import random
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from taopdp.backends.alns import dense_jit
 from taopdp.backends.alns.dense import DenseEngine
 from taopdp.backends.alns.problem import FastProblem
 from taopdp.backends.heuristic import evaluators
@@ -24,6 +30,7 @@ from taopdp.formulations import get_formulation
 from taopdp.importers import instance_from_chao
 
 CHAO = Path(__file__).resolve().parents[2] / "data" / "benchmarks" / "top_chao1996"
+EPS = 1e-9
 
 
 def _engine(name: str) -> DenseEngine:
@@ -37,75 +44,171 @@ def _engine(name: str) -> DenseEngine:
     return engine
 
 
-def _replace_by_scan(engine: DenseEngine, k: int) -> list[int] | None:
-    """The route ``k`` that ``replace`` should make (``None``: no exchange), from every triple."""
+def _plans(name: str, n: int, seed: int = 5):
+    """``n`` random plans of instance ``name``: a noisy fill after random removals each, with
+    the packed arrays ``(engine, R, cnt, length, budget)``."""
+    engine = _engine(name)
+    rng = random.Random(seed)
+    for _ in range(n):
+        for _ in range(3):
+            engine.random_removal(rng)
+        R, cnt, length, budget = engine.pack()
+        dense_jit.fill(engine.D, engine.cand, engine.cprize, R, cnt, length, budget, engine.free,
+                       np.ones(len(engine.cand), dtype=bool), 0.8, 1.0, engine.tiny,
+                       np.zeros(len(cnt), dtype=bool))
+        engine.removed[:] = False
+        engine.unpack(R, cnt, length)
+        _check(engine)
+        yield (engine, *engine.pack())
+
+
+def _check(engine: DenseEngine) -> None:
+    """Budgets, vertex-once, lengths and the free set against a recount."""
+    seen = [v for r in engine.routes for v in r[1:-1]]
+    assert len(seen) == len(set(seen))
+    free = np.ones(len(engine.cand), dtype=bool)
+    free[[engine.pos[v] for v in seen]] = False
+    assert (free == engine.free).all()
+    for k, r in enumerate(engine.routes):
+        assert (r[0], r[-1]) == engine.ends[k] or (len(r) == 2 and r[0] == r[1] == engine.ends[k][0])
+        assert engine.length[k] == pytest.approx(engine.route_length(r), abs=1e-9)
+        assert engine.length[k] <= engine.budget[k] + 1e-9
+
+
+def _ins(D, r: list[int], p: int, v: int) -> float:
+    return D[r[p]][v] + D[v][r[p + 1]] - D[r[p]][r[p + 1]]
+
+
+def _best_exchange(engine: DenseEngine, k: int) -> float:
+    """The gain of the best exchange of a visited vertex of route ``k`` for a free candidate
+    (inserted anywhere but next to it) that fits the budget, from every triple; 0 if none."""
     r, D = engine.routes[k], engine.Dl
-    best, where = 0.0, None
-    for i in range(1, len(r) - 1):                  # remove r[i]
+    best = 0.0
+    for i in range(1, len(r) - 1):
         save = D[r[i - 1]][r[i]] + D[r[i]][r[i + 1]] - D[r[i - 1]][r[i + 1]]
         room = engine.budget[k] - engine.length[k] + save
         for c in np.flatnonzero(engine.free):
             gain = engine.cprize[c] - engine.prize[r[i]]
-            if not gain > best:
-                continue
-            v = int(engine.cand[c])
-            costs = [D[r[p]][v] + D[v][r[p + 1]] - D[r[p]][r[p + 1]] if p not in (i - 1, i) else math.inf
-                     for p in range(len(r) - 1)]
-            pos = int(np.argmin(costs))
-            if costs[pos] <= room:
-                best, where = gain, (i, pos, v)
-    if where is None:
-        return None
-    i, pos, v = where
-    new = r[:pos + 1] + [v] + r[pos + 1:]
-    out = r[i]
-    new.remove(out)
-    return new if engine.route_length(new) <= engine.budget[k] else None
+            if gain > best and min((_ins(D, r, p, int(engine.cand[c])) for p in range(len(r) - 1)
+                                    if p not in (i - 1, i)), default=math.inf) <= room:
+                best = gain
+    return best
 
 
 @pytest.mark.parametrize("name", ["p4.3.e", "p7.2.n", "p5.3.w"])
-def test_replace_is_the_best_exchange(name):
-    """On random plans (noisy fills after random removals), every route's exchange equals the
-    scan's, in value and in the route made."""
-    engine = _engine(name)
-    gen, rng = np.random.default_rng(5), random.Random(5)
+def test_replace_makes_the_best_exchange(name):
     checked = 0
-    for _ in range(12):
-        engine.fill(gen, 0.5)
-        for k in range(len(engine.routes)):
-            expect = _replace_by_scan(engine, k)
-            engine.settled[k][1] = False
+    for engine, R, cnt, length, budget in _plans(name, 10):
+        for k in range(len(cnt)):
+            expect = _best_exchange(engine, k)
             value = engine.value()
-            made = engine.replace(k)
-            assert made is (expect is not None)
-            if made:
-                assert engine.routes[k] == expect
-                assert engine.value() > value
-                checked += 1
-        engine.random_removal(rng)
+            made = dense_jit.replace(engine.D, engine.cand, engine.cpos, engine.cprize, R, cnt, length, budget,
+                                     engine.free, k)
+            engine.unpack(R, cnt, length)
+            _check(engine)
+            assert made == (expect > 0)
+            assert engine.value() == pytest.approx(value + expect)
+            checked += made
+            R, cnt, length, budget = engine.pack()
     assert checked > 0
 
 
 @pytest.mark.parametrize("name", ["p4.2.o", "p6.3.n"])
-def test_insertion_keeps_cached_costs(name):
-    """After each insertion of a fill the route's cached insertion costs equal a recount."""
-    engine = _engine(name)
-    for k in range(len(engine.routes)):
-        engine._delta(k)
-    inserted = 0
-    while True:
-        before = [list(r) for r in engine.routes]
-        d = engine._delta(0)
-        ok = (d <= engine.budget[0] - engine.length[0]) & engine.free
-        if not ok.any():
-            break
-        i, c = divmod(int(np.argmax(np.where(ok, engine.cprize / np.maximum(d, 1e-9), -1.0))), d.shape[1])
-        engine.insert(0, i, int(engine.cand[c]))
-        inserted += 1
-        assert engine.routes[0] == before[0][:i + 1] + [int(engine.cand[c])] + before[0][i + 1:]
-        cached = engine.delta[0]
-        assert cached is not None
-        engine.delta[0] = None
-        assert np.array_equal(cached, engine._delta(0))
-        assert engine.length[0] == pytest.approx(engine.route_length(engine.routes[0]))
-    assert inserted > 5
+def test_fill_leaves_no_candidate_that_fits(name):
+    for engine, R, cnt, length, budget in _plans(name, 6):
+        dense_jit.fill(engine.D, engine.cand, engine.cprize, R, cnt, length, budget, engine.free,
+                       np.ones(len(engine.cand), dtype=bool), 0.0, 1.0, engine.tiny, np.zeros(len(cnt), dtype=bool))
+        engine.unpack(R, cnt, length)
+        _check(engine)
+        for k, r in enumerate(engine.routes):
+            room = engine.budget[k] - engine.length[k]
+            for c in np.flatnonzero(engine.free):
+                assert min(_ins(engine.Dl, r, p, int(engine.cand[c])) for p in range(len(r) - 1)) > room
+
+
+def _shortenings(D, r: list[int], bar: float) -> list[str]:
+    """Reversals of two or more vertices and single-vertex moves that shorten ``r`` by > bar."""
+    out = []
+    n = len(r)
+    old = sum(D[a][b] for a, b in pairwise(r))
+    for p in range(n - 3):
+        for q in range(p + 3, n):
+            new = r[:p + 1] + r[q - 1:p:-1] + r[q:]
+            if sum(D[a][b] for a, b in pairwise(new)) < old - bar:
+                out.append(f"reverse {p} {q}")
+    for i in range(1, n - 1):
+        rest = r[:i] + r[i + 1:]
+        for p in range(len(rest) - 1):
+            new = rest[:p + 1] + [r[i]] + rest[p + 1:]
+            if sum(D[a][b] for a, b in pairwise(new)) < old - bar:
+                out.append(f"move {i} {p}")
+    return out
+
+
+@pytest.mark.parametrize("name", ["p4.3.e", "p7.2.n"])
+def test_two_opt_leaves_no_shortening(name):
+    shortened = 0
+    for engine, R, cnt, length, _budget in _plans(name, 4):
+        before = list(engine.length)
+        for k in range(len(cnt)):
+            shortened += dense_jit.two_opt(engine.D, R, cnt, length, k)
+        engine.unpack(R, cnt, length)
+        _check(engine)
+        for k, r in enumerate(engine.routes):
+            assert engine.length[k] <= before[k] + EPS
+            assert _shortenings(engine.Dl, r, 1e-6) == []
+    assert shortened > 0
+
+
+@pytest.mark.parametrize("name", ["p4.3.e", "p7.4.n"])
+def test_relocate_and_cross_shorten_the_plan(name):
+    made = 0
+    for engine, R, cnt, length, budget in _plans(name, 4):
+        for move in (dense_jit.relocate, dense_jit.cross):
+            while True:
+                total, value = sum(engine.length), engine.value()
+                a, b = move(engine.D, R, cnt, length, budget)
+                engine.unpack(R, cnt, length)
+                _check(engine)
+                assert engine.value() == value
+                if a < 0:
+                    break
+                made += 1
+                assert sum(engine.length) < total - 1e-9
+        # none left: every move of a vertex to another route that fits lengthens the two
+        D = engine.Dl
+        for a, ra in enumerate(engine.routes):
+            for i in range(1, len(ra) - 1):
+                save = D[ra[i - 1]][ra[i]] + D[ra[i]][ra[i + 1]] - D[ra[i - 1]][ra[i + 1]]
+                for b, rb in enumerate(engine.routes):
+                    if b != a:
+                        for p in range(len(rb) - 1):
+                            d = _ins(D, rb, p, ra[i])
+                            assert d > engine.budget[b] - engine.length[b] or save - d <= 1e-6
+    assert made > 0
+
+
+@pytest.mark.parametrize("name", ["p4.4.k", "p7.3.n"])
+def test_improve_ends_where_no_move_applies(name):
+    for engine, *_ in _plans(name, 3):
+        engine.improve(list(range(len(engine.routes))), np.random.default_rng(1), 0.2)
+        _check(engine)
+        R, cnt, length, budget = engine.pack()
+        D, free = engine.D, engine.free
+        assert not dense_jit.fill(D, engine.cand, engine.cprize, R, cnt, length, budget, free,
+                                  np.ones(len(engine.cand), dtype=bool), 0.0, 1.0, engine.tiny,
+                                  np.zeros(len(cnt), dtype=bool))
+        for k in range(len(cnt)):
+            assert not dense_jit.two_opt(D, R, cnt, length, k)
+            assert not dense_jit.replace(D, engine.cand, engine.cpos, engine.cprize, R, cnt, length, budget, free, k)
+        assert dense_jit.relocate(D, R, cnt, length, budget) == (-1, -1)
+        assert dense_jit.cross(D, R, cnt, length, budget) == (-1, -1)
+
+
+def test_improve_same_seed_same_routes():
+    a, b = _engine("p4.3.k"), _engine("p4.3.k")
+    for engine in (a, b):
+        rng, gen = random.Random(2), np.random.default_rng(2)
+        for _ in range(10):
+            engine.improve(engine.related_removal(rng), gen, 0.5)
+    assert a.routes == b.routes

@@ -32,6 +32,11 @@ DENSE_REPAIRS = tuple((noise, power, out) for out in (False, True) for noise, po
 def solve_dense(backend: AlnsBackend, search: Search, declared: Formulation, routes: list[list[int]],
                 rng: random.Random, t0: float, limit: float) -> RawSolution:
     """The ALNS of :mod:`.dense` (prize-only objective on a dense graph) with the pool MIP."""
+    t = time.perf_counter()            # numba's import and compile or cache load are not the search's
+    from taopdp.backends.alns.dense_jit import warm_up
+
+    warm_up()
+    t0 += time.perf_counter() - t
     deadline = t0 + limit
     problem = search.problem
     assert search.objective.prizes is not None       # prize-only (Search.dense)
