@@ -17,6 +17,7 @@ from brute_force import brute_force_optimum
 from tiny_instances import kite, random_instance, square, u
 
 from taopdp.backends import get_backend
+from taopdp.backends.problem import ProblemData
 from taopdp.errors import UnsupportedError
 from taopdp.formulations import (
     PAIR_ONCE,
@@ -144,3 +145,34 @@ def test_refuses_what_is_not_a_route_packing(form, match):
 
 def test_formulations_listed():
     assert BNP.formulations == {"taop-dp", "taop", "top", "top-dp"}
+
+
+@pytest.mark.parametrize("formulation", ["taop-dp", "taop"])
+def test_subset_row_cuts_are_violated_by_the_lp_and_kept_by_the_optimum(formulation, monkeypatch):
+    """Every separated cut cuts off the fractional LP solution it came from (by at least the
+    separation's threshold) and holds for the optimal plan's routes (at most one of them
+    collects two of the cut's three pairs)."""
+    from taopdp.backends.bnp import search
+
+    seen = []
+    separate = search.BranchAndPrice._separate
+
+    def spy(self, master, x):
+        cuts = separate(self, master, x)
+        for cut in cuts:
+            lhs = sum(cut.coef(c) * v for c, v in zip(master.columns, x, strict=True) if c is not None)
+            seen.append((cut, lhs))
+        return cuts
+
+    monkeypatch.setattr(search.BranchAndPrice, "_separate", spy)
+    inst, form = load_instance(SIOUX), get_formulation(formulation)
+    res = _solve(inst, form, time_limit=120)
+    assert res.termination is TerminationCondition.OPTIMAL
+    assert seen and res.info["cuts"] == len(seen)
+    data = ProblemData.build(inst, form.declare())
+    pair_of = {frozenset((e.tail, e.head)): data.pair_index[k] for k, e in enumerate(inst.network.edges)}
+    routes = [{pair_of[frozenset(uv)] for uv in zip(r.vertices, r.vertices[1:], strict=False)}
+              for r in res.plan.routes]
+    for cut, lhs in seen:
+        assert len(cut.items) == 3 and lhs > 1.0 + search.CUT_VIOLATION - 1e-9
+        assert sum(len(cut.items & r) // 2 for r in routes) <= 1

@@ -21,17 +21,18 @@ from tiny_instances import random_instance
 
 from taopdp.backends.bnp.completion import CompletionBound
 from taopdp.backends.bnp.network import PricingNetwork
-from taopdp.backends.bnp.pricing import RC_EPS, Pricer, _compiled, _Forward
+from taopdp.backends.bnp.pricing import RC_EPS, CutDuals, Pricer, _compiled, _Forward
 from taopdp.backends.problem import ProblemData
 from taopdp.formulations import get_formulation
 from taopdp.instance import UAV
 
 
-def _pricer(seed: int, formulation: str) -> tuple[Pricer, list[float], float]:
-    """A random open-route instance's pricer with random duals on the arcs (α) and its σ."""
+def _pricer(seed: int, formulation: str, n: int = 7, budgets: tuple[float, float] = (80, 160)
+            ) -> tuple[Pricer, list[float], float]:
+    """A random open-route instance's pricer (``n`` vertices) with random duals on the arcs (α) and its σ."""
     rng = random.Random(seed)
-    inst = random_instance(rng, 7, 1)
-    budget = rng.uniform(80, 160)
+    inst = random_instance(rng, n, 1)
+    budget = rng.uniform(*budgets)
     for s, e in itertools.permutations(range(1, 8), 2):     # the first open route that fits
         inst = replace(inst, uavs=(UAV("u0", s, e, 2.0, budget),))
         data = ProblemData.build(inst, get_formulation(formulation).declare())
@@ -135,3 +136,76 @@ def test_joined_bounds_the_prefix_table_minus_a_decay(seed):
         hi = rng.uniform(lo, 300)
         sampled = max(cb.within(t) - slope * t for t in np.linspace(lo, hi, 200))
         assert cb.joined(slope, lo, hi) >= sampled - 1e-9
+
+
+def _random_cuts(pricer: Pricer, rng: random.Random, n: int) -> CutDuals:
+    """``n`` subset-row cuts over random triples of the network's pairs, with random duals."""
+    net = pricer.net
+    pairs = sorted(set(net.pair))
+    cuts = [set(rng.sample(pairs, 3)) for _ in range(n)]
+    per_arc = [[k for k, s in enumerate(cuts) if net.pair[a] in s] for a in range(net.n_arcs)]
+    ptr = np.zeros(net.n_arcs + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(ks) for ks in per_arc])
+    return CutDuals(ptr, np.array([k for ks in per_arc for k in ks], dtype=np.int64),
+                    np.array([rng.uniform(0, 6) for _ in cuts]))
+
+
+def _brute_with_cuts(pricer: Pricer, alpha: list[float], sigma: float, cuts: CutDuals) -> float:
+    """Best reduced profit, cut charges included, over the elementary s -> e paths (-inf: none)."""
+    net = pricer.net
+    best = -math.inf
+
+    def walk(v: int, arcs: list[int], seen: set[int]) -> None:
+        nonlocal best
+        for a in net.out[v]:
+            j = net.head[a]
+            if j in seen:
+                continue
+            path = (*arcs, a)
+            if sum(net.dt[b] for b in path) > net.bounds.limit:
+                continue
+            if j == net.end:
+                best = max(best, _cost(pricer, alpha, path) - cuts.charge(path) - sigma)
+            else:
+                walk(j, list(path), seen | {j})
+
+    walk(net.start, [], {net.start})
+    return best
+
+
+@pytest.mark.parametrize("formulation", ["taop", "taop-dp"])
+@pytest.mark.parametrize("seed", range(15))
+def test_labelling_with_subset_row_cuts_finds_the_brute_force_best(seed, formulation):
+    """The compiled exact labelling charges each cut's dual for every second item of its subset
+    and keeps a label only when no other one dominates it with the cut-aware rule: with full
+    ng-sets it finds the best charged reduced profit, and every path's value is its charged one."""
+    pricer, alpha, sigma = _pricer(seed, formulation, 8, (150, 250))
+    rng = random.Random(100 + seed)
+    cuts = _random_cuts(pricer, rng, 12)
+    full = sum(pricer.bit.values())
+    pricer.ng = dict.fromkeys(pricer.ng, full)
+    bound = pricer.completion(alpha, frozenset())
+    paths, _ = pricer._label(alpha, sigma, frozenset(), bound, math.inf, 0, cuts)
+    best = _brute_with_cuts(pricer, alpha, sigma, cuts)
+    if best <= RC_EPS:
+        assert not paths
+        return
+    assert paths and paths[0][1] == pytest.approx(best, abs=1e-9)
+    for arcs, rc in paths:
+        assert _cost(pricer, alpha, arcs) - cuts.charge(arcs) - sigma == pytest.approx(rc, abs=1e-9)
+
+
+@pytest.mark.parametrize("width", [None, 3])
+@pytest.mark.parametrize("seed", range(10))
+def test_price_with_cuts_bounds_every_route_and_prices_columns_right(seed, width):
+    pricer, alpha, sigma = _pricer(seed, "taop-dp", 8, (150, 250))
+    cuts = _random_cuts(pricer, random.Random(200 + seed), 12)
+    found = pricer.price(alpha, sigma, frozenset(), math.inf, width, cuts=cuts)
+    best = _brute_with_cuts(pricer, alpha, sigma, cuts)
+    assert max(found.best, RC_EPS) >= best - 1e-9
+    for arcs, rc in found.columns:
+        assert pricer._repeated(arcs) is None
+        assert _cost(pricer, alpha, arcs) - cuts.charge(arcs) - sigma == pytest.approx(rc, abs=1e-9)
+        assert rc > RC_EPS
+    if width is None and best > RC_EPS:
+        assert found.columns

@@ -16,8 +16,9 @@ values), :mod:`.completion` (completion bounds), :mod:`.pricing` (labelling, ng-
 :mod:`.master` (HiGHS master LP / MIP), :mod:`.search` (branch-and-price).
 
 The result reports the best plan, the bound (valid at every moment, also on ``TIME_LIMIT``) and
-``info = {"root_bound", "root_solved", "columns", "nodes", "mip_runs", "labels"}`` (``root_bound``: the
-root LP bound, or its Lagrangian bound so far when the time limit came first).
+``info = {"root_bound", "root_solved", "columns", "nodes", "mip_runs", "labels", "cuts"}``
+(``root_bound``: the root LP bound with its subset-row cuts, or its Lagrangian bound so far when
+the time limit came first; ``cuts``: subset-row cuts separated).
 """
 
 from __future__ import annotations
@@ -93,7 +94,8 @@ class BnpBackend(Backend):
         finished, bound = bp.run()
         info = {"root_bound": None if bp.root_bound is None else bp.root_bound + const,
                 "root_solved": bp.root_solved,
-                "columns": len(bp.pool), "nodes": bp.nodes, "mip_runs": bp.mip_runs, "labels": bp.labels}
+                "columns": len(bp.pool), "nodes": bp.nodes, "mip_runs": bp.mip_runs, "labels": bp.labels,
+                "cuts": len(bp.cuts)}
         log = (f"bnp: {len(bp.classes)} UAV class(es), {len(bp.pool)} columns, {bp.nodes} nodes, "
                f"{bp.mip_runs} restricted MIPs, {time.perf_counter() - t0:.3f} s")
         routes = bp.plan_routes()

@@ -8,6 +8,13 @@ bound cannot make it positive, and L dominates L' at the same vertex when it is 
 worse and its memory is a subset. The memory is a bit set over the live vertices in ``W`` 64-bit
 words; it keeps ``(memory ∩ N(j)) ∪ {j, previous vertex}``. The pure-Python loop costs 50–200 µs
 per label; this one a few µs.
+
+Subset-row cuts (Jepsen, Spoorendonk, Pisinger & Sørensen 2008) enter as one more resource: a
+cut over a subset ``S`` of three items (pairs, or vertices) charges its dual ``μ ≥ 0`` for every
+second item of ``S`` a route collects, so a label keeps, per cut, whether it has collected an odd
+number of them (bit set over the cuts, ``CW`` 64-bit words). L dominates L' only when
+``profit(L) − Σ μ_c`` over the cuts odd in L and even in L' is still ``≥ profit(L')`` (the most
+L can lose on them), the rule of Jepsen et al.
 """
 
 from __future__ import annotations
@@ -34,8 +41,11 @@ def _clock() -> float:
 
 @numba.njit(cache=True)
 def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, inv, limit, prune, thr, sigma,
-            start, end, no_return, deadline):  # pragma: no cover - compiled
+            start, end, no_return, deadline, cut_ptr, cut_idx, cut_dual):  # pragma: no cover - compiled
     """Forward labels from ``start`` (vertex indices); see the module docstring.
+
+    ``cut_idx[cut_ptr[a]:cut_ptr[a + 1]]`` are the subset-row cuts whose subset holds arc ``a``'s
+    item, ``cut_dual`` their duals (``cut_ptr`` all zeros: no cut).
 
     Returns
     -------
@@ -47,11 +57,13 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
     n_v = len(out_ptr) - 1
     n_words = ng.shape[1]
     n_grid = len(ub) - 1
+    n_cw = max(1, (len(cut_dual) + 63) >> 6)
     one = np.uint64(1)
     cap = START_CAPACITY
     T = np.empty(cap)
     P = np.empty(cap)
     M = np.zeros((cap, n_words), dtype=np.uint64)
+    ODD = np.zeros((cap, n_cw), dtype=np.uint64)     # cuts with an odd count of collected items
     V = np.empty(cap, dtype=np.int64)
     PAR = np.empty(cap, dtype=np.int64)
     ARC = np.empty(cap, dtype=np.int64)
@@ -77,6 +89,7 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
     end_arc = []
     end_rc = []
     mem2 = np.zeros(n_words, dtype=np.uint64)
+    odd2 = np.zeros(n_cw, dtype=np.uint64)
     steps = 0
     timed_out = False
     while len(heap) > 0:
@@ -100,11 +113,20 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
                 continue
             j = head[a]
             t2 = t + dt[a]
+            for w in range(n_cw):
+                odd2[w] = ODD[i, w]
+            charge = 0.0
+            for q in range(cut_ptr[a], cut_ptr[a + 1]):
+                c = cut_idx[q]
+                bc = one << np.uint64(c & 63)
+                if odd2[c >> 6] & bc:
+                    charge += cut_dual[c]
+                odd2[c >> 6] ^= bc
             if j == end:
                 if FIRST[i]:
                     continue
                 if t2 <= limit:
-                    rc = rp + alpha[a] - slope[a] * t2
+                    rc = rp + alpha[a] - slope[a] * t2 - charge
                     if rc > thr:
                         end_label.append(i)
                         end_arc.append(a)
@@ -116,7 +138,7 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
             bj = one << np.uint64(j & 63)
             if M[i, wj] & bj:
                 continue
-            rp2 = rp + alpha[a] - slope[a] * t2
+            rp2 = rp + alpha[a] - slope[a] * t2 - charge
             g = int(t2 * inv)
             if rp2 + (ub[g] if g < n_grid else 0.0) <= thr:
                 continue
@@ -130,7 +152,8 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
                 o = row[q]
                 if P[o] < rp2:
                     break
-                if FIRST[o] <= first and _subset(M, o, mem2):
+                if (FIRST[o] <= first and _subset(M, o, mem2)
+                        and P[o] - _risk(ODD, o, odd2, cut_dual, True) >= rp2):
                     dominated = True
                     break
             if dominated:
@@ -147,10 +170,12 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
                     o = nxt
                     continue
                 if T[o] <= t2:
-                    if P[o] >= rp2 and FIRST[o] <= first and _subset(M, o, mem2):
+                    if (P[o] >= rp2 and FIRST[o] <= first and _subset(M, o, mem2)
+                            and P[o] - _risk(ODD, o, odd2, cut_dual, True) >= rp2):
                         dominated = True
                         break
-                elif rp2 >= P[o] and first <= FIRST[o] and _superset(M, o, mem2):
+                elif (rp2 >= P[o] and first <= FIRST[o] and _superset(M, o, mem2)
+                      and rp2 - _risk(ODD, o, odd2, cut_dual, False) >= P[o]):
                     DEAD[o] = True
                     if prev < 0:
                         last[j] = nxt
@@ -176,9 +201,13 @@ def forward(out_ptr, out_arc, head, dt, alpha, slope, banned, to_end, ng, ub, in
                 M2 = np.zeros((cap, n_words), dtype=np.uint64)
                 M2[:n] = M[:n]
                 M = M2
+                O2 = np.zeros((cap, n_cw), dtype=np.uint64)
+                O2[:n] = ODD[:n]
+                ODD = O2
             T[n] = t2
             P[n] = rp2
             M[n] = mem2
+            ODD[n] = odd2
             V[n] = j
             PAR[n] = i
             ARC[n] = a
@@ -206,7 +235,7 @@ def warm_up() -> None:
     forward(np.array([0, 1, 1], dtype=np.int64), np.array([0], dtype=np.int64), np.array([1], dtype=np.int64),
             np.array([1.0]), np.array([1.0]), np.array([0.0]), np.zeros(1, dtype=np.bool_), np.array([1.0, 0.0]),
             np.zeros((2, 1), dtype=np.uint64), np.array([1.0, 0.0]), 1.0, 2.0, 2.0, 0.0, 0.0, 0, 1, False,
-            math.inf)
+            math.inf, np.zeros(2, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
 
 
 @numba.njit(cache=True)
@@ -232,6 +261,30 @@ def _superset(M, o, mem):  # pragma: no cover - compiled
         if mem[w] & ~M[o, w]:
             return False
     return True
+
+
+@numba.njit(cache=True)
+def _risk(ODD, o, odd, dual, of_o):  # pragma: no cover - compiled
+    """Σ of the duals of the cuts odd in label ``o`` and even in ``odd`` (``of_o``), or odd in
+    ``odd`` and even in ``o``: what the first can lose on them against the second."""
+    total = 0.0
+    for w in range(len(odd)):
+        diff = (ODD[o, w] & ~odd[w]) if of_o else (odd[w] & ~ODD[o, w])
+        while diff:
+            low = diff & (~diff + np.uint64(1))
+            total += dual[(w << 6) + _bit_index(low)]
+            diff ^= low
+    return total
+
+
+@numba.njit(cache=True)
+def _bit_index(x):  # pragma: no cover - compiled
+    """Position of the single set bit of ``x``."""
+    k = 0
+    while x > np.uint64(1):
+        x >>= np.uint64(1)
+        k += 1
+    return k
 
 
 @numba.njit(cache=True)

@@ -5,13 +5,16 @@
          Σ_r a_pr λ_r                    ≤ 1            each undirected pair at most once (eq. 5)
          Σ_r b_vr λ_r                    ≤ 1            each non-depot vertex at most once (VERTEX_ONCE)
          lo ≤ Σ_{r ∈ g} u_r λ_r ≤ hi                    branching rows of the node
+         Σ_r ⌊|S ∩ items(r)| / 2⌋ λ_r   ≤ 1            subset-row cuts over three items S
          λ ≥ 0   (integer in the restricted MIP)
 
 Every route already satisfies the budget (eq. 8) and is elementary (eq. 7). An artificial column
 per class (profit −M) keeps the LP feasible while the columns are few; a relaxation of the true
 master, so its value remains an upper bound. The reduced profit of a column is
 ``c_r − Σ rows a_r·y`` with HiGHS' row duals ``y`` (set-packing model of Boussier, Feillet &
-Gendreau 2007).
+Gendreau 2007). The subset-row cuts (Jepsen, Spoorendonk, Pisinger & Sørensen 2008; used for
+TOP by Keshtkaran et al. 2016) are valid for every plan: the routes of a plan collect each pair
+(vertex) at most once, so at most one of them collects two of the three items of S.
 """
 
 from __future__ import annotations
@@ -60,6 +63,18 @@ class BranchRow:
         return col.edges.count(self.key)
 
 
+@dataclass(frozen=True)
+class Cut:
+    """Subset-row cut over three undirected pairs (``kind = "pair"``) or non-depot vertices."""
+
+    kind: str
+    items: frozenset[int]
+
+    def coef(self, col: Column) -> int:
+        """⌊|S ∩ items of the column| / 2⌋."""
+        return len(self.items & (col.pairs if self.kind == "pair" else col.visits)) // 2
+
+
 class Master:
     """One node's LP (or the restricted MIP) over a set of columns.
 
@@ -75,10 +90,13 @@ class Master:
         Penalty of the artificial columns.
     artificial
         Add one artificial column per class (LP); the restricted MIP has none.
+    cuts
+        Subset-row cuts (rows after the branching rows; :meth:`add_cuts` adds more).
     """
 
     def __init__(self, counts: list[int], pair_rows: list[int], vertex_rows: list[int],
-                 branch: list[BranchRow], big_m: float, artificial: bool = True) -> None:
+                 branch: list[BranchRow], big_m: float, artificial: bool = True,
+                 cuts: tuple[Cut, ...] | list[Cut] = ()) -> None:
         self.h = h = highspy.Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
@@ -100,6 +118,18 @@ class Master:
             for g in range(self.n_cls):
                 h.addCol(-big_m, 0.0, INF, 1, np.array([g], dtype=np.int32), np.array([1.0]))
                 self.columns.append(None)
+        self.cuts: list[Cut] = []
+        self.cut_row: list[int] = []
+        self.add_cuts(list(cuts))
+
+    def add_cuts(self, cuts: list[Cut]) -> None:
+        """Add subset-row rows (``≤ 1``) with the coefficients of the columns present."""
+        for cut in cuts:
+            idx = [k for k, c in enumerate(self.columns) if c is not None and cut.coef(c)]
+            vals = [float(cut.coef(c)) for c in self.columns if c is not None and cut.coef(c)]
+            self.cut_row.append(self.h.getNumRow())
+            self.h.addRow(-INF, 1.0, len(idx), np.array(idx, dtype=np.int32), np.array(vals))
+            self.cuts.append(cut)
 
     def add(self, cols: list[Column]) -> None:
         """Add the columns in one call to HiGHS."""
@@ -116,6 +146,11 @@ class Master:
             vals.extend([1.0] * len(ones))
             for b, r in zip(self.branch, self.branch_row, strict=True):
                 u = b.uses(c)
+                if u:
+                    idx.append(r)
+                    vals.append(float(u))
+            for cut, r in zip(self.cuts, self.cut_row, strict=True):
+                u = cut.coef(c)
                 if u:
                     idx.append(r)
                     vals.append(float(u))
@@ -150,3 +185,7 @@ class Master:
         """Convexity duals per class, pair duals, vertex duals and branching-row duals."""
         return (y[:self.n_cls], {p: y[r] for p, r in self.pair_row.items()},
                 {v: y[r] for v, r in self.vertex_row.items()}, [y[r] for r in self.branch_row])
+
+    def cut_duals(self, y: list[float]) -> list[float]:
+        """Duals of the subset-row cuts (``≥ 0`` up to HiGHS' tolerance), in :attr:`cuts` order."""
+        return [max(0.0, y[r]) for r in self.cut_row]

@@ -21,7 +21,12 @@ Feillet & Gendreau 2007; ng-routes of Baldacci, Mingozzi & Roberti 2011):
   :class:`_Forward` with ``width = 0``, which stays as its reference); the heuristic runs label
   from both ends with the midpoint ``T/2`` for open routes without decay (see :meth:`Pricer._label`);
 - every exact round, relaxed or not, bounds the best elementary route (``Priced.best``: the
-  Lagrangian bound of :mod:`.search` at every iteration).
+  Lagrangian bound of :mod:`.search` at every iteration);
+- subset-row cuts of the master (:class:`CutDuals`, Jepsen et al. 2008) charge their dual for
+  every second item of their subset on a route: a resource of the compiled exact labelling (see
+  :mod:`.compiled`); the heuristic runs ignore them while labelling and drop the columns whose
+  reduced profit with the charges is not positive. Charges only lower a route's reduced profit,
+  so the completion bounds stay valid.
 """
 
 from __future__ import annotations
@@ -52,6 +57,32 @@ HEURISTIC_WIDTHS = (3,)
 HEURISTIC_PAYS = 30
 #: best paths of the relaxation kept per labelling run (columns and DSSR cycles come from these)
 TOP_PATHS = 120
+
+
+@dataclass(frozen=True)
+class CutDuals:
+    """The subset-row cuts of a node as one class's pricing sees them.
+
+    ``idx[ptr[a]:ptr[a + 1]]`` are the cuts whose subset holds arc ``a``'s item (its pair, or
+    its head vertex), ``dual`` the cuts' duals (``≥ 0``; every second item collected of a cut's
+    subset costs its dual).
+    """
+
+    ptr: np.ndarray
+    idx: np.ndarray
+    dual: np.ndarray
+
+    def charge(self, arcs: tuple[int, ...] | list[int]) -> float:
+        """What a route over ``arcs`` pays the cuts: Σ_c μ_c·⌊(items of c collected) / 2⌋."""
+        seen: dict[int, int] = {}
+        total = 0.0
+        for a in arcs:
+            for c in self.idx[self.ptr[a]:self.ptr[a + 1]].tolist():
+                k = seen.get(c, 0) + 1
+                seen[c] = k
+                if k % 2 == 0:
+                    total += float(self.dual[c])
+        return total
 
 
 class OutOfTime(Exception):
@@ -145,7 +176,7 @@ class Pricer:
         return ng
 
     def price(self, alpha: list[float], sigma: float, banned: frozenset[int], deadline: float,
-              width: int | None, max_columns: int = 30) -> Priced:
+              width: int | None, max_columns: int = 30, cuts: CutDuals | None = None) -> Priced:
         """Best elementary columns of reduced profit > RC_EPS.
 
         Parameters
@@ -163,6 +194,8 @@ class Pricer:
             holds every vertex visited) and no memory in the dominance. ``None``: exact.
         max_columns
             At most this many columns are returned.
+        cuts
+            The subset-row cuts with their duals (None: none).
 
         Returns
         -------
@@ -180,7 +213,10 @@ class Pricer:
         labels = 0
         rounds = 0
         while True:
-            ends, n = self._label(alpha, sigma, banned, bound, deadline, width or 0)
+            ends, n = self._label(alpha, sigma, banned, bound, deadline, width or 0, cuts)
+            if width and cuts is not None:               # the heuristic labels ignore the cuts
+                ends = [(arcs, rc - cuts.charge(arcs)) for arcs, rc in ends]
+                ends = [(arcs, rc) for arcs, rc in ends if rc > RC_EPS]
             labels += n
             rounds += 1
             ends.sort(key=lambda x: -x[1])
@@ -232,7 +268,8 @@ class Pricer:
         return out or None
 
     def _label(self, alpha: list[float], sigma: float, banned: frozenset[int], bound: CompletionBound,
-               deadline: float, width: int) -> tuple[list[tuple[tuple[int, ...], float]], int]:
+               deadline: float, width: int,
+               cuts: CutDuals | None = None) -> tuple[list[tuple[tuple[int, ...], float]], int]:
         """The relaxation's best paths (arcs, reduced profit), best first, and the labels created.
 
         The exact relaxation (``width = 0``) runs the compiled forward loop of :mod:`.compiled`
@@ -260,7 +297,7 @@ class Pricer:
                 heapq.heapreplace(top, (rc, seq, path))
 
         if not width:
-            cf = _compiled(self, alpha, sigma, banned, bound, deadline)
+            cf = _compiled(self, alpha, sigma, banned, bound, deadline, cuts)
             for i, a, rc in cf.ends:
                 offer(rc, (cf, i, a))
             n = len(cf.PAR)
@@ -344,8 +381,8 @@ class _Compiled:
 
 
 def _compiled(pricer: Pricer, alpha: list[float], sigma: float, banned: frozenset[int], bound: CompletionBound,
-              deadline: float) -> _Compiled:
-    """The exact forward labelling (:mod:`.compiled`) at these duals."""
+              deadline: float, cuts: CutDuals | None = None) -> _Compiled:
+    """The exact forward labelling (:mod:`.compiled`) at these duals (and cut duals)."""
     from taopdp.backends.bnp.compiled import forward
 
     net = pricer.net
@@ -357,12 +394,14 @@ def _compiled(pricer: Pricer, alpha: list[float], sigma: float, banned: frozense
     closed = np.zeros(net.n_arcs, dtype=np.bool_)
     if banned:
         closed[list(banned)] = True
+    if cuts is None:
+        cuts = CutDuals(np.zeros(net.n_arcs + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
     try:
         par, arc, _, e_lab, e_arc, e_rc, timed_out = forward(
             pricer.out_ptr, pricer.out_arc, pricer.head_index, pricer.dt, np.asarray(alpha, dtype=np.float64),
             pricer.beta, closed, pricer.to_end, ng, np.asarray(bound.ub), bound.inv, net.bounds.limit,
             net.bounds.prune, sigma + RC_EPS, sigma, pricer.index[net.start], pricer.index[net.end],
-            net.start == net.end and pricer.pair_once, deadline)
+            net.start == net.end and pricer.pair_once, deadline, cuts.ptr, cuts.idx, cuts.dual)
     except SystemError as exc:
         # a Ctrl-C lands in the loop's object-mode clock, and numba turns it into a SystemError
         if isinstance(exc.__cause__, KeyboardInterrupt):

@@ -13,6 +13,13 @@ paper: first on the use of a pair (eq. 5) or vertex by a class, then on the flow
 class; the down branch closes the pair / vertex / arc in that class's pricing network, the up
 branch is a row of the master whose dual enters the pricing. Incumbents come from integral node
 solutions and from the restricted master solved as a MIP over all generated columns.
+
+When column generation has converged at a node, violated subset-row cuts over three pairs (eq.
+5) or vertices (VERTEX_ONCE) are separated from the fractional routes (Jepsen, Spoorendonk,
+Pisinger & Sørensen 2008; Keshtkaran et al. 2016 for TOP): at most :data:`CUTS_PER_ROUND` per
+round, for at most :data:`CUT_ROUNDS` rounds per node while the bound falls by
+:data:`CUT_TAIL` or more, and column generation resumes with their duals in the pricing. The cuts
+are valid for every plan and stay in the master of every later node.
 """
 
 from __future__ import annotations
@@ -28,9 +35,9 @@ import numpy as np
 
 from taopdp.backends.bnp.completion import CompletionBound
 from taopdp.backends.bnp.flow import flow_plan
-from taopdp.backends.bnp.master import INF, BranchRow, Column, Master
+from taopdp.backends.bnp.master import INF, BranchRow, Column, Cut, Master
 from taopdp.backends.bnp.network import PricingNetwork
-from taopdp.backends.bnp.pricing import HEURISTIC_WIDTHS, RC_EPS, OutOfTime, Pricer
+from taopdp.backends.bnp.pricing import HEURISTIC_WIDTHS, RC_EPS, CutDuals, OutOfTime, Pricer
 
 if TYPE_CHECKING:
     from taopdp.backends.problem import ProblemData
@@ -47,6 +54,10 @@ MIN_FINAL_MIP = 1.0
 START_ORDERS = 24
 #: seconds, and share of the time limit, for the arc-flow MILP when the quickest routes form no plan
 FLOW_CAP, FLOW_SHARE = 10.0, 0.2
+#: subset-row cuts: most added per separation round, separation rounds per node, the least
+#: violation of a cut added, the relative bound decrease per round below which a node stops
+#: separating, and the most cuts in all
+CUTS_PER_ROUND, CUT_ROUNDS, CUT_VIOLATION, CUT_TAIL, MAX_CUTS = 30, 30, 0.02, 1e-3, 400
 
 
 @dataclass
@@ -102,6 +113,9 @@ class BranchAndPrice:
         #: every route profit is an integer (no decay, integral weights / prizes): round bounds down
         self.integral = all(s == 0.0 and v == round(v) for c in self.classes
                             for v, s in zip(c.net.value, c.net.slope, strict=True))
+        #: subset-row cuts found so far (valid at every node), and the item kinds they range over
+        self.cuts: list[Cut] = []
+        self.cut_kinds = [k for k, on in (("pair", self.pair_once), ("vertex", self.vertex_once)) if on]
         self.pool: list[Column] = []
         self._by_key: dict[tuple[int, tuple[int, ...]], Column] = {}
         self.best = -math.inf
@@ -310,13 +324,15 @@ class BranchAndPrice:
         return b + max(OBJ_TOL, self.gap * abs(b)) if math.isfinite(b) else -math.inf
 
     def _process(self, node: Node) -> tuple[float, list[float] | None, Master]:
-        """Column generation at one node: (bound, λ or None when infeasible / pruned, master)."""
+        """Column generation at one node, with subset-row rounds once it has converged: (bound,
+        λ or None when infeasible / pruned, master)."""
         banned = self._banned(node.rows)
         rows = [r for r in node.rows if r.hi > 0]
-        master = Master(self.counts, self.pair_rows, self.vertex_rows, rows, self.big_m)
+        master = Master(self.counts, self.pair_rows, self.vertex_rows, rows, self.big_m, cuts=self.cuts)
         master.add([c for c in self.pool if not (banned[c.cls] and banned[c.cls].intersection(c.arcs))])
         bound = node.bound
         m_total = sum(self.counts)
+        rounds, separated_at = 0, math.inf
         while True:
             ok, obj, x, y = master.solve_lp()
             if not ok:
@@ -326,7 +342,17 @@ class BranchAndPrice:
             self._current = min(self._current, bound)
             if not new:
                 bound = min(bound, self._round(obj + RC_EPS * m_total))
-                break
+                self._current = min(self._current, bound)
+                if (self._artificial(x) or rounds >= CUT_ROUNDS or bound <= self._threshold()
+                        or separated_at - bound < CUT_TAIL * abs(separated_at)):
+                    break
+                cuts = self._separate(master, x)
+                if not cuts:
+                    break
+                rounds, separated_at = rounds + 1, bound
+                self.cuts.extend(cuts)
+                master.add_cuts(cuts)
+                continue
             if bound <= self._threshold():
                 return bound, None, master
             if self.integral and bound <= self._round(obj) and not self._artificial(x):
@@ -335,6 +361,58 @@ class BranchAndPrice:
         if self._artificial(x):
             return -math.inf, None, master
         return bound, x, master
+
+    def _separate(self, master: Master, x: list[float]) -> list[Cut]:
+        """Violated subset-row cuts over three items of the fractional routes, most violated
+        first (at most :data:`CUTS_PER_ROUND`, each item in at most three of them).
+
+        ``Σ_r λ_r [|r ∩ S| ≥ 2] = W2_pq + W2_ps + W2_qs − 2·W3_pqs`` for ``S = {p, q, s}``, with
+        ``W2 = Aᵀ diag(λ) A`` and ``W3_p = Aᵀ diag(λ ∘ A_p) A`` over the routes' item incidence
+        ``A`` (a route with all three items counts three times in W2).
+        """
+        room = MAX_CUTS - len(self.cuts)
+        frac = [(c, v) for c, v in zip(master.columns, x, strict=True)
+                if c is not None and abs(v - round(v)) > INT_TOL]
+        if room <= 0 or len(frac) < 2:
+            return []
+        have = set(self.cuts)
+        found: list[tuple[float, Cut]] = []
+        lam = np.array([v for _, v in frac])
+        for kind in self.cut_kinds:
+            sets = [c.pairs if kind == "pair" else c.visits for c, _ in frac]
+            seen: dict[int, int] = {}
+            for items in sets:
+                for i in items:
+                    seen[i] = seen.get(i, 0) + 1
+            keys = sorted(i for i, n in seen.items() if n >= 2)   # an item of one route is in no violated cut
+            if len(keys) < 3:
+                continue
+            pos = {i: k for k, i in enumerate(keys)}
+            A = np.zeros((len(frac), len(keys)))
+            for r, items in enumerate(sets):
+                A[r, [pos[i] for i in items if i in pos]] = 1.0
+            w2 = A.T @ (lam[:, None] * A)
+            for p in range(len(keys) - 2):
+                sub = A[:, p + 1:]
+                w3 = sub.T @ ((lam * A[:, p])[:, None] * sub)
+                row = w2[p, p + 1:]
+                lhs = row[:, None] + row[None, :] + w2[p + 1:, p + 1:] - 2.0 * w3
+                for q, r in np.argwhere(np.triu(lhs, 1) > 1.0 + CUT_VIOLATION):
+                    cut = Cut(kind, frozenset((keys[p], keys[p + 1 + q], keys[p + 1 + r])))
+                    if cut not in have:
+                        found.append((float(lhs[q, r]), cut))
+        found.sort(key=lambda fc: -fc[0])
+        out: list[Cut] = []
+        uses: dict[tuple[str, int], int] = {}
+        for _, cut in found:
+            if any(uses.get((cut.kind, i), 0) >= 3 for i in cut.items):
+                continue
+            out.append(cut)
+            for i in cut.items:
+                uses[cut.kind, i] = uses.get((cut.kind, i), 0) + 1
+            if len(out) >= min(CUTS_PER_ROUND, room):
+                break
+        return out
 
     def _artificial(self, x: list[float]) -> bool:
         """Whether the artificial columns carry flow (the node's routes cannot form a plan yet)."""
@@ -370,13 +448,16 @@ class BranchAndPrice:
         sigma, _, _, rho = master.duals(y)
         new: list[Column] = []
         alphas = [self._alpha(g, yext, rows, rho) for g in range(len(self.classes))]
+        active = [(cut, mu) for cut, mu in zip(master.cuts, master.cut_duals(y), strict=True) if mu > RC_EPS]
+        cut_duals = [self._cut_duals(g, active) for g in range(len(self.classes))]
         for c in self.classes:
             c.pricer.proven = math.inf
         try:
             for g, c in enumerate(self.classes):
                 widths = () if c.pricer.exact_cheap else HEURISTIC_WIDTHS
                 for width in (*widths, None):                   # heuristic pricing first, exact last
-                    found = c.pricer.price(alphas[g], sigma[g], banned[g], self.deadline, width)
+                    found = c.pricer.price(alphas[g], sigma[g], banned[g], self.deadline, width,
+                                           cuts=cut_duals[g])
                     self.labels += found.labels
                     if found.columns:
                         break
@@ -395,6 +476,22 @@ class BranchAndPrice:
             raise
         lagrange = sum(m * max(0.0, c.pricer.proven) for c, m in zip(self.classes, self.counts, strict=True))
         return new, lagrange
+
+    def _cut_duals(self, g: int, active: list[tuple[Cut, float]]) -> CutDuals | None:
+        """The cuts of positive dual as class ``g``'s pricing sees them (None: no such cut)."""
+        if not active:
+            return None
+        net = self.classes[g].net
+        per_arc: list[list[int]] = [[] for _ in range(net.n_arcs)]
+        for k, (cut, _) in enumerate(active):
+            item_of = net.pair if cut.kind == "pair" else net.head
+            for a in range(net.n_arcs):
+                if item_of[a] in cut.items:
+                    per_arc[a].append(k)
+        ptr = np.zeros(net.n_arcs + 1, dtype=np.int64)
+        ptr[1:] = np.cumsum([len(ks) for ks in per_arc])
+        return CutDuals(ptr, np.array([k for ks in per_arc for k in ks], dtype=np.int64),
+                        np.array([mu for _, mu in active]))
 
     def _alpha(self, g: int, yext: np.ndarray, rows: list[BranchRow], rho: list[float]) -> list[float]:
         """Reduced arc values of class ``g``: the terms' value minus the duals of its rows."""
