@@ -34,13 +34,24 @@ class FastProblem(Problem):
         self.chain_step = [0 if len(nb) == 2 and not self.depot[v] else 1 for v, nb in enumerate(nbrs)]
 
     def all_pairs(self) -> list[list[float]]:
-        n = self.n
-        if not n:
-            return []
-        best: dict[tuple[int, int], float] = {}
-        for a, out in enumerate(self.succ):
-            for b, ln, _ in out:
-                best[a, b] = min(ln, best.get((a, b), ln))
-        rows, cols = zip(*best, strict=True) if best else ((), ())
-        graph = csr_matrix((np.fromiter(best.values(), float, len(best)), (rows, cols)), shape=(n, n))
-        return dijkstra(graph, directed=True).tolist()
+        return dijkstra(self._graph(), directed=True).tolist() if self.n else []
+
+    def lengths_from(self, x: int) -> list[float]:
+        return dijkstra(self._graph(), directed=True, indices=x).tolist()
+
+    def lengths_to(self, v: int) -> list[float]:
+        if not hasattr(self, "_reverse"):
+            self._reverse = self._graph().T.tocsr()
+        return dijkstra(self._reverse, directed=True, indices=v).tolist()
+
+    def _graph(self) -> csr_matrix:
+        """The compact graph with the shortest parallel edge of each vertex pair (cached)."""
+        if not hasattr(self, "_csr"):
+            n = self.n
+            best: dict[tuple[int, int], float] = {}
+            for a, out in enumerate(self.succ):
+                for b, ln, _ in out:
+                    best[a, b] = min(ln, best.get((a, b), ln))
+            rows, cols = zip(*best, strict=True) if best else ((), ())
+            self._csr = csr_matrix((np.fromiter(best.values(), float, len(best)), (rows, cols)), shape=(n, n))
+        return self._csr

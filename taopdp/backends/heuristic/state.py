@@ -3,7 +3,9 @@
 :class:`Problem` is built once per solve from :class:`~taopdp.backends.problem.ProblemData`:
 vertices renumbered ``0 .. n − 1`` (network order), undirected pairs numbered as
 ``ProblemData.pair_index``, edge lengths in metres and the all-pairs shortest *lengths*
-(:func:`taopdp.graph.all_pairs_lengths`, so a time is a length over the speed). The search
+(:func:`taopdp.graph.all_pairs_lengths`, so a time is a length over the speed); above
+:data:`EAGER_VERTICES` vertices each row is computed when the search first reads it
+(:class:`LazyRows`). The search
 measures budgets in metres, ``T_k · speed_k · (1 + BUDGET_EPS)`` (eq. 8 with a slack far inside
 the verifier's ``BUDGET_TOL``). :class:`RouteState` holds one vertex list per UAV with the counters
 every move and evaluator reads: traversals per pair (eq. 5 / eq. 20), routes per vertex, cumulative
@@ -14,6 +16,8 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import pairwise
 from typing import TYPE_CHECKING
@@ -27,6 +31,40 @@ if TYPE_CHECKING:
 INF = math.inf
 #: Relative slack on the budget used by the search; far inside the verifier's tolerance (1e-6).
 BUDGET_EPS = 1e-9
+#: Networks with more vertices get their shortest-length rows on demand (:class:`LazyRows`): the
+#: n² lengths of a 3,700-vertex city are 14 M floats, of a 29,000-vertex one 840 M.
+EAGER_VERTICES = 1500
+#: Shortest-length floats the on-demand rows keep at most (least recently read rows go first).
+ROW_FLOATS = 50_000_000
+
+
+class LazyRows:
+    """``rows[x]``: the row ``x`` of a shortest-length matrix, computed by ``row(x)`` when first
+    read and kept while at most :data:`ROW_FLOATS` floats are (least recently read first out).
+
+    A row is a list of ``n`` lengths, exactly what the all-pairs matrix holds there.
+    """
+
+    def __init__(self, n: int, row: Callable[[int], list[float]]) -> None:
+        self._n, self._row = n, row
+        self._keep = max(64, ROW_FLOATS // max(n, 1))
+        self._rows: OrderedDict[int, list[float]] = OrderedDict()
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, x: int) -> list[float]:
+        rows = self._rows
+        r = rows.get(x)
+        if r is None:
+            if not 0 <= x < self._n:
+                raise IndexError(x)
+            r = rows[x] = self._row(x)
+            if len(rows) > self._keep:
+                rows.popitem(last=False)
+        else:
+            rows.move_to_end(x)
+        return r
 
 
 @dataclass(frozen=True)
@@ -52,8 +90,9 @@ class Problem:
         ``pair_decays``.
     prize, depot
         Vertex prizes and whether a vertex is some UAV's start or end.
-    dist_to
-        ``dist_to[v][y]``: shortest length from ``y`` to ``v``.
+    dist, dist_to
+        ``dist[x][y]`` and ``dist_to[y][x]``: shortest length from ``x`` to ``y`` (lists of rows,
+        or :class:`LazyRows` above :data:`EAGER_VERTICES` vertices).
     eps, tie
         Smallest gain that counts, and the value of one metre in tie-breaks (prefer shorter).
     """
@@ -80,8 +119,14 @@ class Problem:
         self.uavs = [Uav(u.id, idx[u.start], idx[u.end], u.speed, u.budget * u.speed * (1 + BUDGET_EPS))
                      for u in inst.uavs]
         self.depot = [v in inst.depots for v in self.ids]
-        self.dist = dist = self.all_pairs()
-        self.dist_to = [list(col) for col in zip(*dist, strict=True)] if n else []
+        self.dist: list[list[float]] | LazyRows
+        self.dist_to: list[list[float]] | LazyRows
+        if n <= EAGER_VERTICES:
+            self.dist = dist = self.all_pairs()
+            self.dist_to = [list(col) for col in zip(*dist, strict=True)] if n else []
+        else:
+            self.dist = LazyRows(n, self.lengths_from)
+            self.dist_to = LazyRows(n, self.lengths_to)
         self.avg_degree = max(1.5, sum(len(s) for s in self.succ) / max(n, 1))
         self.dense = self.avg_degree > 8
         vmax = max([abs(x) for x in self.W] + [abs(x) for x in self.prize] + [1e-12])
@@ -92,6 +137,19 @@ class Problem:
     def all_pairs(self) -> list[list[float]]:
         """``dist[x][y]``: shortest length from ``x`` to ``y`` (one Dijkstra per vertex)."""
         return all_pairs_lengths(self.succ)
+
+    def lengths_from(self, x: int) -> list[float]:
+        """Row ``x`` of :meth:`all_pairs`: shortest lengths from ``x`` (one Dijkstra)."""
+        return _dijkstra(self.succ, x)
+
+    def lengths_to(self, v: int) -> list[float]:
+        """Shortest lengths from every vertex to ``v`` (one Dijkstra on the reversed edges)."""
+        if not hasattr(self, "_pred"):
+            self._pred: list[list[tuple[int, float]]] = [[] for _ in range(self.n)]
+            for a, out in enumerate(self.succ):
+                for b, ln, _ in out:
+                    self._pred[b].append((a, ln))
+        return _dijkstra(self._pred, v)
 
     def unreachable_uavs(self) -> list[tuple[str, float, float]]:
         """``(uav, shortest length, budget in metres)`` of every UAV that cannot reach its end."""
@@ -244,3 +302,21 @@ class RouteState:
         ids = self.problem.ids
         return Plan(tuple(Route(u.id, tuple(ids[v] for v in r))
                           for u, r in zip(self.problem.uavs, self.routes, strict=True)))
+
+
+def _dijkstra(adjacency: list, s: int) -> list[float]:
+    """Shortest lengths from ``s`` over ``adjacency[a]`` = ``[(b, length, ...), ...]``, summed edge
+    by edge from ``s`` as :func:`taopdp.graph.all_pairs_lengths` does."""
+    d = [INF] * len(adjacency)
+    d[s] = 0.0
+    heap = [(0.0, s)]
+    while heap:
+        dx, x = heapq.heappop(heap)
+        if dx > d[x]:
+            continue
+        for edge in adjacency[x]:
+            y, nd = edge[0], dx + edge[1]
+            if nd < d[y]:
+                d[y] = nd
+                heapq.heappush(heap, (nd, y))
+    return d
