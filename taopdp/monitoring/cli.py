@@ -239,9 +239,6 @@ def run_cmd(
         if dataset is not None:
             raise MonitoringCliError("--live reads the traffic from SUMO: no --dataset (the historical averages "
                                      "for --coverage come from --history FILE.npz)")
-        if observations or fixed or decay is not None:
-            raise MonitoringCliError("--live: scenario observations, fixed sensors and --decay are not "
-                                     "supported yet (run them against a recorded --dataset)")
         if fresh:
             paths["checkpoint"].unlink(missing_ok=True)
         live_command(instance_file, paths["json"], policy=policy, flights=flights, start=start,
@@ -250,7 +247,8 @@ def run_cmd(
                      options=SolveOptions(seed=seed, threads=threads, time_limit=time_limit),
                      predictor=predictor, sim=sim, bus_delay=bus_delay, history=history,
                      checkpoint=paths["checkpoint"],
-                     plots=plots, echo=typer.echo, events=events)
+                     plots=plots, echo=typer.echo, events=events, fixed_sensors=fixed, observations=observations,
+                     decay=decay)
         return
     if dataset is None:
         raise MonitoringCliError("--dataset is required (a ground-truth .npz or synthetic), unless --live")

@@ -54,6 +54,7 @@ from taopdp.monitoring.policies import get_policy
 from taopdp.monitoring.records import FlightRecord, RunResult
 from taopdp.monitoring.rendezvous import PredictorError, RendezvousPredictor, Target, get_predictor
 from taopdp.monitoring.rerouting import RendezvousChange
+from taopdp.monitoring.scenario import ExternalObservation
 from taopdp.monitoring.setup import RunSetup
 from taopdp.monitoring.state import MonitoringState
 from taopdp.monitoring.tasks import UavTask, flight_instance, tasks_after_change
@@ -123,6 +124,9 @@ def run_live(
     delays: Sequence[BusDelay] = (),
     history: GroundTruth | None = None,
     events: Sequence[RendezvousChange] = (),
+    fixed_sensors: Sequence[str] = (),
+    observations: Sequence[ExternalObservation] = (),
+    decay: float | None = None,
     workdir: str | Path = "live.work",
     policy_params: dict[str, Any] | None = None,
     options: SolveOptions | None = None,
@@ -158,11 +162,19 @@ def run_live(
         Scripted rendezvous changes (a scenario's events), as in
         :func:`~taopdp.monitoring.driver.run_policy`; only with ghost buses (``buses=False``): they
         move a GV that keeps a script, while a bus in SUMO is where the traffic takes it.
+    fixed_sensors, observations
+        Edges with fixed sensors and other mobile sensors' observations, as in
+        :func:`~taopdp.monitoring.driver.run_policy`; their flows are read from the simulation
+        like the UAVs' observations.
+    decay
+        The instance's decay constant ``c`` replaced (s; ``None``: the instance's).
     workdir
         SUMO work directory (network, route-mix cache, states).
     """
     t_wall = time.perf_counter()
     inst = load_instance(instance)
+    if decay is not None:
+        inst = replace(inst, decay=decay)
     pol = get_policy(policy, **(policy_params or {}))
     pred = get_predictor(predictor, **(predictor_params or {}))
     if pred.needs_bus and not buses:
@@ -197,7 +209,7 @@ def run_live(
                      {"live": sim, "instance": inst.name})
     setup = LiveSetup(inst, gt, pol, get_backend(backend) if isinstance(backend, str) else backend, flights=flights,
                       start=0.0, coverage=coverage, seed=seed, options=options, events=tuple(events),
-                      history_source=history)
+                      fixed_sensors=tuple(fixed_sensors), observations=tuple(observations), history_source=history)
     truth = setup.truth
     cfg = RunConfig(instance=str(instance), hours=(warmup + start + flights * period - warmup) / 3600.0,
                     demand=demand, seed=sim_seed, scale=scale, warmup_hours=warmup_hours,
@@ -267,7 +279,10 @@ def run_live(
                 if scripted is not None:
                     changed, new = [scripted.uav], {scripted.uav: Target(scripted.vertex, -1)}
                 change = RendezvousChange(float(t), changed[0], new[changed[0]].vertex) if changed else None
-                flown = fly(inst_h, tasks, plan, change)
+                last = change is None and h == flights - 1     # other sensors' observations as the driver's
+                external = setup.external_between(-math.inf if idx == 0 else seg_start,
+                                                  math.inf if last else float(t) if change else leg_end)
+                flown = fly(inst_h, tasks, plan, change, external)
                 _fill(truth, session)
                 state.observe(flown.observations)
                 event = None
@@ -517,11 +532,14 @@ def parse_delays(text: str) -> list[BusDelay]:
 def live_command(instance: str, output: Path, *, policy: str, flights: int, start: float, coverage: float,
                  seed: int, backend: str, policy_params: dict, options: SolveOptions, predictor: str, sim: str,
                  bus_delay: str, history: str | None, checkpoint: Path, plots: bool,
-                 echo: Callable[[str], None], events: Sequence[RendezvousChange] = ()) -> LiveRunResult:
+                 echo: Callable[[str], None], events: Sequence[RendezvousChange] = (),
+                 fixed_sensors: Sequence[str] = (), observations: Sequence[ExternalObservation] = (),
+                 decay: float | None = None) -> LiveRunResult:
     """``taopdp run --live``: run :func:`run_live` and write the run outputs (the run JSON has ``live``:
     the rendezvous changes, meetings and misses). ``history`` is a recorded dataset whose mean flows
     are the historical averages (needed for ``coverage`` > 0); ``events`` a scenario's scripted
-    rendezvous changes (ghost buses only)."""
+    rendezvous changes (ghost buses only); ``fixed_sensors``, ``observations`` and ``decay`` as
+    :func:`run_live`'s."""
     from taopdp.monitoring.outputs import write_outputs
 
     inst = load_instance(instance)
@@ -546,7 +564,8 @@ def live_command(instance: str, output: Path, *, policy: str, flights: int, star
     kw.setdefault("workdir", str(output.with_suffix("")) + ".live.work")
     res = run_live(instance, policy, flights=flights, start=start, coverage=coverage, seed=seed, backend=backend,
                    predictor=predictor, delays=delays, policy_params=policy_params, options=options,
-                   history=hist, events=events, checkpoint=checkpoint, **kw)
+                   history=hist, events=events, fixed_sensors=fixed_sensors, observations=observations,
+                   decay=decay, checkpoint=checkpoint, **kw)
     written = write_outputs(res, output)
     if plots:
         from taopdp.monitoring.plots import plot_mae, plot_routes

@@ -7,6 +7,7 @@ of the OD matrix, no warm-up, free-flow routes, two 30-minute legs on ``sioux-gv
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -20,6 +21,7 @@ from taopdp.instance import load_instance
 from taopdp.monitoring.driver import run_policy
 from taopdp.monitoring.rendezvous import LivePredictor, PredictorError, Target, TimetablePredictor, get_predictor
 from taopdp.monitoring.rerouting import RendezvousChange
+from taopdp.monitoring.scenario import ExternalObservation
 from taopdp.simulation.buses import bus_lines
 from taopdp.simulation.dataset import load_ground_truth
 from taopdp.simulation.live import PARKING, BusSnapshot, LiveSession
@@ -132,6 +134,11 @@ LIVE_SCRIPT = textwrap.dedent("""
     elif mode == "ghost-events":
         r = run_live(inst, "ours", flights=2, buses=False, predictor="timetable", workdir=work,
                      events=[RendezvousChange(1200.0, "uav1", 21)], **sim)
+    elif mode == "ghost-sensors":       # fixed sensors, another sensor's observations, c replaced
+        from taopdp.monitoring.scenario import ExternalObservation
+        r = run_live(inst, "ours", flights=2, buses=False, predictor="timetable", workdir=work,
+                     fixed_sensors=["10-15", "15-10"], observations=[ExternalObservation("4-5", 700.0),
+                     ExternalObservation("12-13", 2500.0)], decay=1800.0, **sim)
     else:
         kw = dict(flights=2, buses=True, workdir=work, delays=[BusDelay("uav1", 300.0, 1300.0)], **sim)
         ck = work + "/run.checkpoint.jsonl"
@@ -201,6 +208,18 @@ def test_ghost_buses_give_the_recorded_run(tmp_path):
     assert ch["scripted"] and ch["predicted"] == 21 and ch["time"] == 1200.0
     meet = next(m for m in ev["run"]["live"]["meetings"] if m["leg"] == 0 and m["uav"] == "uav1")
     assert meet["vertex"] == meet["actual_bus_vertex_at_end"] == 21 and not meet["missed"]
+    # fixed sensors, other sensors' observations and another decay constant: as the recorded run
+    sens = _live("ghost-sensors", tmp_path, "work-sensors")
+    rec = run_policy(dataclasses.replace(inst, decay=1800.0), gt, "ours", flights=2, start=0.0, coverage=0.0,
+                     seed=0, backend="enum", fixed_sensors=["10-15", "15-10"],
+                     observations=[ExternalObservation("4-5", 700.0), ExternalObservation("12-13", 2500.0)])
+    ref = rec.comparable()
+    assert sens["mae"] == rec.mae != live["mae"]
+    for a, b in zip(sens["run"]["flights"], ref["flights"], strict=True):
+        for k in ("uavs", "weights", "plan", "flown", "observed_edges", "objective", "mae"):
+            assert a[k] == b[k], k
+    assert "4-5" in sens["run"]["flights"][0]["observed_edges"]
+    assert "12-13" in sens["run"]["flights"][1]["observed_edges"]
     # coverage 50 % with the recording as history (--history): Step 0 as the recorded run's
     cov = _live("ghost-coverage", tmp_path, "work-coverage", str(npz))
     rec = run_policy(inst, gt, "ours", flights=2, start=0.0, coverage=0.5, seed=0, backend="enum")
