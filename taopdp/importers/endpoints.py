@@ -18,8 +18,9 @@ def far_apart_pair(net: RoadNetwork, reach: float, max_nodes: int = 3000, *, n_u
     Maximises ``min(d(s, e), d(e, s))`` (shortest path lengths along edges, both directions,
     since UAV 1 flies s -> e and UAV 2 e -> s) subject to ``max(d(s, e), d(e, s)) <= reach``;
     ties go to the first pair in node order. Deterministic. Networks of more than ``max_nodes``
-    vertices are searched with every k-th vertex as ``s`` only (k = n // max_nodes + 1), to keep
-    memory at ``max_nodes · n`` distances.
+    vertices are searched with every k-th vertex as ``s`` only (k = n // max_nodes + 1); the
+    distances are computed a block of rows at a time (:data:`RANK_FLOATS`), so a 29,000-vertex
+    city ranks its pairs in 0.3 GB instead of 3.6.
 
     With ``n_uavs >= 1`` the pair must also admit a feasible plan for ``n_uavs`` UAVs (odd ones
     ``s -> e``, even ones ``e -> s``) under eq. 5 (each undirected edge at most once per flight)
@@ -29,42 +30,27 @@ def far_apart_pair(net: RoadNetwork, reach: float, max_nodes: int = 3000, *, n_u
     not seconds, so the choice is the same on every machine). Without feasible candidates,
     :class:`InstanceError` says why.
     """
-    from scipy.sparse.csgraph import dijkstra
-
     ids, g = _csgraph(net)
     n = len(ids)
     rows = np.arange(0, n, n // max_nodes + 1) if n > max_nodes else np.arange(n)
-    fwd = dijkstra(g, directed=True, indices=rows)                 # d(s, .)
-    back = dijkstra(g.T.tocsr(), directed=True, indices=rows)      # d(., s)
-    both = np.minimum(fwd, back)
-    worst = np.maximum(fwd, back)
-    score = np.where(worst <= reach, both, -1.0)
-    score[np.arange(len(rows)), rows] = -1.0
-    best = score.max()
+    best, order = _ranked_pairs(g, rows, reach, max_tries)
     if best <= 0:
         raise InstanceError("", "uavs", f"no two vertices are connected both ways within {reach:.0f} m")
     if n_uavs < 1:
-        a, b = np.argwhere(score == best)[0]
-        return ids[int(rows[a])], ids[int(b)]
-    flat = score.ravel()
-    cand = np.flatnonzero(flat > 0)
-    # descending score, ties in row-major (node) order, as np.argwhere(score == best)[0] above
-    order = cand[np.lexsort((cand, -flat[cand]))]
+        a, b = divmod(int(order[0]), n)
+        return ids[int(rows[a])], ids[b]
     limit = float(flight_range if flight_range is not None else reach)
     # necessary condition, cheap: n_uavs routes sharing no road need n_uavs distinct roads at
     # each end and undirected edge connectivity >= n_uavs between the ends
-    import networkx as nx
-
-    pairs = nx.Graph()
-    pairs.add_edges_from((e.tail, e.head) for e in net.edges)
+    pairs = _PairGraph(net, ids)
     roads = _Roads(net)
     tried = exact = 0
-    for k in order[:max_tries]:
+    for k in order:
         a, b = divmod(int(k), n)
         s, e = ids[int(rows[a])], ids[b]
         tried += 1
         if n_uavs > 1 and (pairs.degree(s) < n_uavs or pairs.degree(e) < n_uavs or
-                           nx.connectivity.local_edge_connectivity(pairs, s, e, cutoff=n_uavs) < n_uavs):
+                           pairs.edge_connectivity(s, e) < n_uavs):
             continue
         # the integer program only for the first max_exact candidates the greedy check cannot settle
         use_exact = exact < max_exact
@@ -75,6 +61,67 @@ def far_apart_pair(net: RoadNetwork, reach: float, max_nodes: int = 3000, *, n_u
                                     f"admits {n_uavs} routes s->e / e->s that share no road (eq. 5) and each "
                                     f"fit in {limit:.0f} m (eq. 8); give --uavs START:END,... or a larger "
                                     f"--reach/--budget, or fewer --n-uavs")
+
+
+#: Distances kept at once while the pairs are ranked (rows of ``n`` lengths, both directions).
+RANK_FLOATS = 4_000_000
+
+
+def _ranked_pairs(g, rows: np.ndarray, reach: float, max_tries: int) -> tuple[float, np.ndarray]:
+    """The best score and the first ``max_tries`` candidate pairs (flat indices ``a · n + b`` into
+    the ``rows × n`` score matrix ``min(d(s, e), d(e, s))`` where ``max(...) <= reach``, else -1;
+    a vertex with itself scores -1), by descending score, ties in row-major (node) order. The
+    matrix is built a block of rows at a time, keeping each block's first ``max_tries``."""
+    from scipy.sparse.csgraph import dijkstra
+
+    n = g.shape[0]
+    gt = g.T.tocsr()
+    step = max(1, RANK_FLOATS // max(n, 1))
+    keys: list[np.ndarray] = []
+    vals: list[np.ndarray] = []
+    best = -1.0
+    for lo in range(0, len(rows), step):
+        block = rows[lo:lo + step]
+        fwd = dijkstra(g, directed=True, indices=block)                  # d(s, .)
+        back = dijkstra(gt, directed=True, indices=block)                # d(., s)
+        score = np.where(np.maximum(fwd, back) <= reach, np.minimum(fwd, back), -1.0)
+        score[np.arange(len(block)), block] = -1.0
+        best = max(best, float(score.max()))
+        flat = score.ravel()
+        cand = np.flatnonzero(flat > 0)
+        if len(cand) > max_tries:  # this block's first max_tries: every score above the cut, ties kept
+            cut = np.partition(flat[cand], len(cand) - max_tries)[len(cand) - max_tries]
+            cand = cand[flat[cand] >= cut]
+        keys.append(cand + lo * n)
+        vals.append(flat[cand])
+    key, val = np.concatenate(keys), np.concatenate(vals)
+    order = np.lexsort((key, -val))[:max_tries]
+    return best, key[order]
+
+
+class _PairGraph:
+    """The undirected road graph (a vertex pair is one road): degrees and local edge connectivity
+    (unit capacity both ways, SciPy's maximum flow)."""
+
+    def __init__(self, net: RoadNetwork, ids: tuple[int, ...]) -> None:
+        from scipy.sparse import csr_matrix
+
+        self.pos = {v: k for k, v in enumerate(ids)}
+        und = {(min(a, b), max(a, b)) for a, b in ((self.pos[e.tail], self.pos[e.head]) for e in net.edges)
+               if a != b}
+        both = np.array([*und, *((b, a) for a, b in und)], dtype=np.int32).reshape(-1, 2)
+        n = len(ids)
+        self.g = csr_matrix((np.ones(len(both), dtype=np.int32), (both[:, 0], both[:, 1])), shape=(n, n))
+        self.deg = np.diff(self.g.indptr)
+
+    def degree(self, v: int) -> int:
+        return int(self.deg[self.pos[v]])
+
+    def edge_connectivity(self, s: int, e: int) -> int:
+        """Roads ``s`` and ``e`` stay connected after removing any fewer of (Menger: max flow)."""
+        from scipy.sparse.csgraph import maximum_flow
+
+        return int(maximum_flow(self.g, self.pos[s], self.pos[e]).flow_value)
 
 
 class _Roads:
