@@ -332,9 +332,11 @@ def import_tntp(
     overrides = {k: v for k, v in (("crs", crs), ("coord_unit", coord_unit), ("length_unit", length_unit))
                  if v is not None}
     notes: list[str] = []
-    inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=n_uavs, reach=reach, speed=speed, budget=budget,
-                                  decay=decay, weight=weight, lengths=lengths, name=name, notes=notes,
-                                  **overrides)
+    # a city of 10,000+ vertices takes 10-30 s (units check, choice of the UAV stops): a spinner
+    with Console(stderr=True).status(f"importing {folder} (network, units, UAV stops)"):
+        inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=n_uavs, reach=reach, speed=speed, budget=budget,
+                                      decay=decay, weight=weight, lengths=lengths, name=name, notes=notes,
+                                      **overrides)
     for note in notes:
         Console(stderr=True, soft_wrap=True).print(f"note: {note}", markup=False, highlight=False)
     write_text(output, dumps(instance_to_dict(inst), indent=1) + "\n")
