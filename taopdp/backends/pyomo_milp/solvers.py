@@ -6,10 +6,12 @@
   ``glpk``, ``gurobi``, ``cplex``, ``scip``, ``appsi_highs`` ...); the log is read from the
   solver's log file.
 
-Option mapping: ``time_limit`` (s), ``gap`` (relative MIP gap), ``threads``, ``seed`` (the
-solver's random seed), ``verbose`` (stream the log to the console). When ``gap`` is ``None`` the
-relative gap is **0** (HiGHS would otherwise stop at 1e-4): these backends are the reference whose
-optima other backends are checked against. HiGHS keeps its absolute gap of 1e-6.
+Option mapping: ``time_limit`` (s; the model's build and, for ``highs``, its transfer to HiGHS
+count against it: the solver gets what is left, at least :data:`MIN_SOLVER_TIME`), ``gap``
+(relative MIP gap), ``threads``, ``seed`` (the solver's random seed), ``verbose`` (stream the log
+to the console). When ``gap`` is ``None`` the relative gap is **0** (HiGHS would otherwise stop at
+1e-4): these backends are the reference whose optima other backends are checked against. HiGHS
+keeps its absolute gap of 1e-6.
 ``model_variant`` selects the as-written or strengthened model; ``export_model`` (``.lp`` or
 ``.mps``) writes the model before solving. The plan is read by following ``x`` from each start
 vertex, and its objective is re-evaluated by the formulation (:class:`Backend.solve`).
@@ -19,6 +21,8 @@ from __future__ import annotations
 
 import io
 import sys
+import time
+from dataclasses import replace
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -59,6 +63,17 @@ def export_model(model: pyo.ConcreteModel, path: str) -> None:
         raise UnsupportedError(f"cannot export the model to {path!r}: the file name must end in .lp or .mps")
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     model.write(str(path), io_options={"symbolic_solver_labels": True})   # format from the suffix
+
+
+#: Seconds the solver gets at least when building the model used up the time limit.
+MIN_SOLVER_TIME = 0.01
+
+
+def _left(options: SolveOptions, since: float) -> float | None:
+    """What is left of ``options.time_limit`` after the model's build began at ``since``."""
+    if options.time_limit is None:
+        return None
+    return max(options.time_limit - (time.perf_counter() - since), MIN_SOLVER_TIME)
 
 
 def _build(data: ProblemData, options: SolveOptions) -> pyo.ConcreteModel:
@@ -108,12 +123,14 @@ class HighsBackend(Backend):
         from pyomo.contrib.solver.common.results import TerminationCondition as PT
         from pyomo.contrib.solver.solvers.highs import Highs
 
+        since = time.perf_counter()
         model = _build(data, options)
         solver = Highs()
         try:
+            solver.set_instance(model)   # the transfer to HiGHS (seconds for a city), inside the limit
             res = solver.solve(
                 model, tee=bool(options.verbose), load_solutions=False,
-                raise_exception_on_nonoptimal_result=False, time_limit=options.time_limit,
+                raise_exception_on_nonoptimal_result=False, time_limit=_left(options, since),
                 rel_gap=0.0 if options.gap is None else options.gap, threads=options.threads,
                 solver_options={"random_seed": int(options.seed)})
         except Exception as exc:   # noqa: BLE001 — a solver failure is a result, not a crash
@@ -213,6 +230,7 @@ class PyomoBackend(Backend):
         from pyomo.opt import SolutionStatus as LS
         from pyomo.opt import TerminationCondition as LT
 
+        since = time.perf_counter()
         model = _build(data, options)
         solver = pyo.SolverFactory(self.solver_name)
         # the solver's output is captured at the file-descriptor level: this works for shell
@@ -222,7 +240,7 @@ class PyomoBackend(Backend):
         try:
             with capture_output(output=TeeStream(*streams), capture_fd=True):
                 res = solver.solve(model, tee=True, load_solutions=False,
-                                   options=self.solver_options(options))
+                                   options=self.solver_options(replace(options, time_limit=_left(options, since))))
         except Exception as exc:   # noqa: BLE001 — a solver failure is a result, not a crash
             return RawSolution(termination=TerminationCondition.ERROR, log=buf.getvalue(),
                                message=f"{self.solver_name} failed: {exc.__class__.__name__}: {exc}")
