@@ -141,7 +141,11 @@ def test_refuses_above_max_paths():
 
     res = Small().solve(load_instance(SIOUX), get_formulation("taop-dp"))
     assert res.termination is TerminationCondition.ERROR
-    assert res.plan is None and "MAX_PATHS" in res.message and "cpsat" in res.message
+    assert res.plan is None and "MAX_PATHS" in res.message
+    assert "use backend 'bnp' (exact) or 'alns' (heuristic)" in res.message
+    # bnp refuses otop-rv (repeated visits): the exact one named is cpsat
+    res = Small().solve(load_instance(SIOUX), get_formulation("otop-rv"))
+    assert "use backend 'cpsat' (exact) or 'alns' (heuristic)" in res.message
 
 
 def test_time_limit_returns_incumbent_or_nothing():
@@ -267,5 +271,5 @@ def test_refuses_a_city_network_at_once(backend):
     res = backend.solve(load_instance(INSTANCES / "anaheim.json"), get_formulation("taop-dp"))
     assert res.termination is TerminationCondition.ERROR
     assert res.plan is None and "MAX_PATHS" in res.message and "estimated" in res.message
-    assert "cpsat" in res.message
+    assert "'bnp' (exact)" in res.message
     assert res.wall_time < 5          # ~0.7 s on an idle machine

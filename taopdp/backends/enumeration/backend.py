@@ -107,7 +107,7 @@ class EnumBackend(Backend):
                 TerminationCondition.ERROR,
                 message=f"enum: {how} budget-feasible paths for one UAV, above MAX_PATHS = "
                         f"{self.MAX_PATHS:,}; path enumeration does not scale to this network/budget "
-                        f"— use backend 'cpsat'")
+                        f"— use backend {_instead(data)}")
         except OutOfTime:
             return RawSolution(TerminationCondition.TIME_LIMIT,
                                message="enum: time limit reached while enumerating paths (no plan)")
@@ -154,3 +154,13 @@ class EnumBackend(Backend):
         term = TerminationCondition.TIME_LIMIT if search.timed_out else TerminationCondition.OPTIMAL
         return RawSolution(term, plan, bound=search.bound + constant,
                            solver_objective=search.best + constant, log="\n".join(log))
+
+
+def _instead(data: ProblemData) -> str:
+    """The backends to name when enumeration does not scale: an exact one that compiles the
+    declaration (``bnp``, else ``cpsat``) and the heuristic ``alns``."""
+    from taopdp.backends import get_backend
+
+    exact = "bnp" if get_backend("bnp").unsupported(data.declaration) is None else "cpsat"
+    heuristic = " or 'alns' (heuristic)" if get_backend("alns").unsupported(data.declaration) is None else ""
+    return f"'{exact}' (exact){heuristic}"
