@@ -91,19 +91,22 @@ def test_elementary_labelling_finds_the_brute_force_best(seed, formulation):
         assert _cost(pricer, alpha, arcs) - sigma == pytest.approx(rc, abs=1e-9)
 
 
+@pytest.mark.parametrize("with_cuts", [False, True])
 @pytest.mark.parametrize("formulation", ["taop", "taop-dp"])
 @pytest.mark.parametrize("seed", range(15))
-def test_compiled_labelling_equals_the_python_one(seed, formulation):
-    """Same labels and the same paths to e, at the same reduced profits, for random ng-sets and
-    closed arcs: the compiled loop (:mod:`taopdp.backends.bnp.compiled`) against ``_Forward``."""
-    pricer, alpha, sigma = _pricer(seed, formulation)
+def test_compiled_labelling_equals_the_python_one(seed, formulation, with_cuts):
+    """Same labels and the same paths to e, at the same reduced profits, for random ng-sets,
+    closed arcs and subset-row cuts: the compiled loop (:mod:`taopdp.backends.bnp.compiled`)
+    against ``_Forward``."""
+    pricer, alpha, sigma = _pricer(seed, formulation, *((8, (150, 250)) if with_cuts else ()))
     rng = random.Random(seed)
+    cuts = _random_cuts(pricer, rng, 12) if with_cuts else None
     for v in pricer.ng:
         pricer.ng[v] = sum(b for b in pricer.bit.values() if rng.random() < 0.4) | pricer.bit[v]
     banned = frozenset(a for a in range(pricer.net.n_arcs) if rng.random() < 0.1)
     bound = pricer.completion(alpha, banned)
-    ref = _Forward(pricer, alpha, sigma, banned, bound, math.inf, 0, math.inf)
-    got = _compiled(pricer, alpha, sigma, banned, bound, math.inf)
+    ref = _Forward(pricer, alpha, sigma, banned, bound, math.inf, 0, math.inf, cuts)
+    got = _compiled(pricer, alpha, sigma, banned, bound, math.inf, cuts)
     assert len(got.PAR) == len(ref.T)
     assert (sorted(((*got.path(i), a), round(rc, 9)) for i, a, rc in got.ends)
             == sorted(((*ref.path(i), a), round(rc, 9)) for i, a, rc in ref.ends))
@@ -150,6 +153,15 @@ def _random_cuts(pricer: Pricer, rng: random.Random, n: int) -> CutDuals:
                     np.array([rng.uniform(0, 6) for _ in cuts]))
 
 
+def _charged(cuts: CutDuals, arcs: tuple[int, ...]) -> float:
+    """What a route over ``arcs`` pays the cuts: Σ_c μ_c·⌊(items of c collected) / 2⌋."""
+    seen: dict[int, int] = {}
+    for a in arcs:
+        for c in cuts.idx[cuts.ptr[a]:cuts.ptr[a + 1]].tolist():
+            seen[c] = seen.get(c, 0) + 1
+    return sum(float(cuts.dual[c]) * (k // 2) for c, k in seen.items())
+
+
 def _brute_with_cuts(pricer: Pricer, alpha: list[float], sigma: float, cuts: CutDuals) -> float:
     """Best reduced profit, cut charges included, over the elementary s -> e paths (-inf: none)."""
     net = pricer.net
@@ -165,7 +177,7 @@ def _brute_with_cuts(pricer: Pricer, alpha: list[float], sigma: float, cuts: Cut
             if sum(net.dt[b] for b in path) > net.bounds.limit:
                 continue
             if j == net.end:
-                best = max(best, _cost(pricer, alpha, path) - cuts.charge(path) - sigma)
+                best = max(best, _cost(pricer, alpha, path) - _charged(cuts, path) - sigma)
             else:
                 walk(j, list(path), seen | {j})
 
@@ -192,20 +204,22 @@ def test_labelling_with_subset_row_cuts_finds_the_brute_force_best(seed, formula
         return
     assert paths and paths[0][1] == pytest.approx(best, abs=1e-9)
     for arcs, rc in paths:
-        assert _cost(pricer, alpha, arcs) - cuts.charge(arcs) - sigma == pytest.approx(rc, abs=1e-9)
+        assert _cost(pricer, alpha, arcs) - _charged(cuts, arcs) - sigma == pytest.approx(rc, abs=1e-9)
 
 
+@pytest.mark.parametrize("formulation", ["taop", "taop-dp"])
 @pytest.mark.parametrize("width", [None, 3])
 @pytest.mark.parametrize("seed", range(10))
-def test_price_with_cuts_bounds_every_route_and_prices_columns_right(seed, width):
-    pricer, alpha, sigma = _pricer(seed, "taop-dp", 8, (150, 250))
+def test_price_with_cuts_bounds_every_route_and_prices_columns_right(seed, width, formulation):
+    """Also the heuristic's columns, joined from both ends without decay (``taop``), pay the cuts."""
+    pricer, alpha, sigma = _pricer(seed, formulation, 8, (150, 250))
     cuts = _random_cuts(pricer, random.Random(200 + seed), 12)
     found = pricer.price(alpha, sigma, frozenset(), math.inf, width, cuts=cuts)
     best = _brute_with_cuts(pricer, alpha, sigma, cuts)
     assert max(found.best, RC_EPS) >= best - 1e-9
     for arcs, rc in found.columns:
         assert pricer._repeated(arcs) is None
-        assert _cost(pricer, alpha, arcs) - cuts.charge(arcs) - sigma == pytest.approx(rc, abs=1e-9)
+        assert _cost(pricer, alpha, arcs) - _charged(cuts, arcs) - sigma == pytest.approx(rc, abs=1e-9)
         assert rc > RC_EPS
     if width is None and best > RC_EPS:
         assert found.columns

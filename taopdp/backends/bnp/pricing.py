@@ -23,10 +23,10 @@ Feillet & Gendreau 2007; ng-routes of Baldacci, Mingozzi & Roberti 2011):
 - every exact round, relaxed or not, bounds the best elementary route (``Priced.best``: the
   Lagrangian bound of :mod:`.search` at every iteration);
 - subset-row cuts of the master (:class:`CutDuals`, Jepsen et al. 2008) charge their dual for
-  every second item of their subset on a route: a resource of the compiled exact labelling (see
-  :mod:`.compiled`); the heuristic runs ignore them while labelling and drop the columns whose
-  reduced profit with the charges is not positive. Charges only lower a route's reduced profit,
-  so the completion bounds stay valid.
+  every second item of their subset on a route: every label keeps the parity of each cut (the
+  exact dominance of :mod:`.compiled` accounts for it, the heuristic's ignores it), and a path
+  joined from a forward and a backward label pays the cuts odd in both. Charges only lower a
+  route's reduced profit, so the completion bounds stay valid.
 """
 
 from __future__ import annotations
@@ -71,18 +71,6 @@ class CutDuals:
     ptr: np.ndarray
     idx: np.ndarray
     dual: np.ndarray
-
-    def charge(self, arcs: tuple[int, ...] | list[int]) -> float:
-        """What a route over ``arcs`` pays the cuts: Σ_c μ_c·⌊(items of c collected) / 2⌋."""
-        seen: dict[int, int] = {}
-        total = 0.0
-        for a in arcs:
-            for c in self.idx[self.ptr[a]:self.ptr[a + 1]].tolist():
-                k = seen.get(c, 0) + 1
-                seen[c] = k
-                if k % 2 == 0:
-                    total += float(self.dual[c])
-        return total
 
 
 class OutOfTime(Exception):
@@ -214,9 +202,6 @@ class Pricer:
         rounds = 0
         while True:
             ends, n = self._label(alpha, sigma, banned, bound, deadline, width or 0, cuts)
-            if width and cuts is not None:               # the heuristic labels ignore the cuts
-                ends = [(arcs, rc - cuts.charge(arcs)) for arcs, rc in ends]
-                ends = [(arcs, rc) for arcs, rc in ends if rc > RC_EPS]
             labels += n
             rounds += 1
             ends.sort(key=lambda x: -x[1])
@@ -302,22 +287,23 @@ class Pricer:
                 offer(rc, (cf, i, a))
             n = len(cf.PAR)
         elif net.start == net.end or self.decaying:
-            fw = _Forward(self, alpha, sigma, banned, bound, deadline, width, math.inf)
+            fw = _Forward(self, alpha, sigma, banned, bound, deadline, width, math.inf, cuts)
             for i, a, rc in fw.ends:
                 offer(rc, (fw, i, a))
             n = len(fw.T)
         else:
             mid = 0.5 * net.bounds.limit
-            fw = _Forward(self, alpha, sigma, banned, bound, deadline, width, mid)
-            bw = _Backward(self, alpha, sigma, banned, bound, deadline, width, mid)
+            fw = _Forward(self, alpha, sigma, banned, bound, deadline, width, mid, cuts)
+            bw = _Backward(self, alpha, sigma, banned, bound, deadline, width, mid, cuts)
             n = len(fw.T) + len(bw.D)
             for i, a, rc in fw.ends:
                 offer(rc, (fw, i, a))
             for j, a, rc in bw.ends:
                 offer(rc, (bw, j, a))
             limit = net.bounds.limit
-            T, P, M = fw.T, fw.P, fw.M
-            D, C, S, MB = bw.D, bw.C, bw.S, bw.M
+            T, P, M, OF = fw.T, fw.P, fw.M, fw.ODD
+            D, C, S, MB, OB = bw.D, bw.C, bw.S, bw.M, bw.ODD
+            dual = [] if cuts is None else cuts.dual.tolist()
             bit = self.bit
             steps = 0
             for v, flist in fw.done.items():
@@ -343,6 +329,9 @@ class Pricer:
                         if D[b] > room or mf & MB[b] != bv:
                             continue
                         rc = pf + cb - S[b] * tf
+                        both = OF[f] & OB[b]
+                        if both:
+                            rc -= _charge(both, dual)
                         if rc > thr and (len(top) < TOP_PATHS or rc - sigma > top[0][0]):
                             offer(rc - sigma, (fw, f, bw, b))
         paths = []
@@ -412,15 +401,45 @@ def _compiled(pricer: Pricer, alpha: list[float], sigma: float, banned: frozense
     return _Compiled(par, arc, list(zip(e_lab.tolist(), e_arc.tolist(), e_rc.tolist(), strict=True)))
 
 
+def _arc_cuts(pricer: Pricer, cuts: CutDuals | None) -> tuple[list[list[int]], list[float]]:
+    """Per arc the cuts its item belongs to, and the cuts' duals (none without cuts)."""
+    if cuts is None:
+        return [[] for _ in range(pricer.net.n_arcs)], []
+    ptr, idx = cuts.ptr.tolist(), cuts.idx.tolist()
+    return [idx[ptr[a]:ptr[a + 1]] for a in range(pricer.net.n_arcs)], cuts.dual.tolist()
+
+
+def _step(odd: int, cuts_of_arc: list[int], dual: list[float]) -> tuple[int, float]:
+    """Cut parities after one more arc, and the duals the arc's item pays (every second item)."""
+    charge = 0.0
+    for c in cuts_of_arc:
+        b = 1 << c
+        if odd & b:
+            charge += dual[c]
+        odd ^= b
+    return odd, charge
+
+
+def _charge(odd: int, dual: list[float]) -> float:
+    """Σ of the duals of the cuts set in ``odd``."""
+    total = 0.0
+    while odd:
+        low = odd & -odd
+        total += dual[low.bit_length() - 1]
+        odd ^= low
+    return total
+
+
 class _Forward:
-    """Forward labels from s (time, reduced profit, ng-memory), extended while ``t ≤ mid``.
+    """Forward labels from s (time, reduced profit, ng-memory, cut parities), extended while ``t ≤ mid``.
 
     ``done[v]``: the labels kept at v, by decreasing profit; ``ends``: (label, last arc, reduced
     profit) of the paths reaching e.
     """
 
-    def __init__(self, pricer: Pricer, alpha, sigma, banned, bound, deadline, width, mid) -> None:
+    def __init__(self, pricer: Pricer, alpha, sigma, banned, bound, deadline, width, mid, cuts=None) -> None:
         heuristic = width > 0
+        arc_cuts, dual = _arc_cuts(pricer, cuts)
         net = pricer.net
         head, dt, slope, out = net.head, net.dt, net.slope, net.out
         to_end, limit, prune = net.bounds.to_end, net.bounds.limit, net.bounds.prune
@@ -434,6 +453,7 @@ class _Forward:
         thr = sigma + RC_EPS
         # labels: parallel lists
         T, P, M, V, PAR, ARC = [0.0], [0.0], [bit[start]], [start], [-1], [-1]
+        ODD = [0]
         FIRST = [False]                   # label one arc after s, which cannot close the tour
         dead = [False]
         # labels per vertex: waiting in the heap, and extended already (by decreasing profit)
@@ -463,11 +483,12 @@ class _Forward:
                     continue
                 j = head[a]
                 t2 = t + dt[a]
+                odd2, charge = _step(ODD[i], arc_cuts[a], dual)
                 if j == end:
                     if FIRST[i]:
                         continue
                     if t2 <= limit:
-                        rc = rp + alpha[a] - slope[a] * t2
+                        rc = rp + alpha[a] - slope[a] * t2 - charge
                         if rc > thr:
                             ends.append((i, a, rc - sigma))
                     continue
@@ -476,7 +497,7 @@ class _Forward:
                 bj = bit[j]
                 if mem & bj:
                     continue
-                rp2 = rp + alpha[a] - slope[a] * t2
+                rp2 = rp + alpha[a] - slope[a] * t2 - charge
                 g = int(t2 * inv)
                 if rp2 + (ub[g] if g < n_grid else 0.0) <= thr:
                     continue
@@ -487,7 +508,8 @@ class _Forward:
                 for o in settled:                          # T[o] <= t <= t2
                     if P[o] < rp2:
                         break
-                    if (heuristic or M[o] & ~mem2 == 0) and FIRST[o] <= first:
+                    if (heuristic or (M[o] & ~mem2 == 0 and P[o] - _charge(ODD[o] & ~odd2, dual) >= rp2)) \
+                            and FIRST[o] <= first:
                         dominated = True
                         break
                 if dominated:
@@ -496,10 +518,12 @@ class _Forward:
                 kills = None
                 for o in keep:
                     if T[o] <= t2:
-                        if P[o] >= rp2 and (heuristic or M[o] & ~mem2 == 0) and FIRST[o] <= first:
+                        if P[o] >= rp2 and FIRST[o] <= first and (heuristic or (
+                                M[o] & ~mem2 == 0 and P[o] - _charge(ODD[o] & ~odd2, dual) >= rp2)):
                             dominated = True
                             break
-                    elif rp2 >= P[o] and (heuristic or mem2 & ~M[o] == 0) and first <= FIRST[o]:
+                    elif rp2 >= P[o] and first <= FIRST[o] and (heuristic or (
+                            mem2 & ~M[o] == 0 and rp2 - _charge(odd2 & ~ODD[o], dual) >= P[o])):
                         dead[o] = True
                         kills = True
                 if dominated:
@@ -519,6 +543,7 @@ class _Forward:
                 T.append(t2)
                 P.append(rp2)
                 M.append(mem2)
+                ODD.append(odd2)
                 V.append(j)
                 PAR.append(i)
                 ARC.append(a)
@@ -527,7 +552,7 @@ class _Forward:
                 keep.append(n)
                 pending[j] = keep
                 heapq.heappush(heap, (t2, n))
-        self.T, self.P, self.M, self.PAR, self.ARC = T, P, M, PAR, ARC
+        self.T, self.P, self.M, self.PAR, self.ARC, self.ODD = T, P, M, PAR, ARC, ODD
         self.done, self.ends = done, ends
 
     def path(self, i: int) -> tuple[int, ...]:
@@ -548,7 +573,8 @@ class _Backward:
     plus its best value cannot make it positive.
     """
 
-    def __init__(self, pricer: Pricer, alpha, sigma, banned, bound, deadline, width, mid) -> None:
+    def __init__(self, pricer: Pricer, alpha, sigma, banned, bound, deadline, width, mid, cuts=None) -> None:
+        arc_cuts, dual = _arc_cuts(pricer, cuts)
         net = pricer.net
         tail, dt, slope, inc = net.tail, net.dt, net.slope, pricer.inc
         fs, limit, prune = net.bounds.from_start, net.bounds.limit, net.bounds.prune
@@ -558,6 +584,7 @@ class _Backward:
         thr = sigma + RC_EPS
         D, C, S, M, V, PAR, ARC = [0.0], [0.0], [0.0], [bit[end]], [end], [-1], [-1]
         LO = [0.0]                                        # value at the earliest departure
+        ODD = [0]
         dead = [False]
         pending: dict[int, list[int]] = {v: [] for v in inc}
         done: dict[int, list[int]] = {v: [] for v in inc}
@@ -585,7 +612,8 @@ class _Backward:
                 da = dt[a]
                 d2 = d + da
                 s2 = s + slope[a]
-                c2 = c + alpha[a] - s2 * da
+                odd2, charge = _step(ODD[i], arc_cuts[a], dual)
+                c2 = c + alpha[a] - s2 * da - charge
                 if u == start:
                     if d2 <= limit and c2 > thr:
                         ends.append((i, a, c2 - sigma))
@@ -646,11 +674,12 @@ class _Backward:
                 PAR.append(i)
                 ARC.append(a)
                 LO.append(v_lo)
+                ODD.append(odd2)
                 dead.append(False)
                 keep.append(n)
                 pending[u] = keep
                 heapq.heappush(heap, (d2, n))
-        self.D, self.C, self.S, self.M, self.PAR, self.ARC = D, C, S, M, PAR, ARC
+        self.D, self.C, self.S, self.M, self.PAR, self.ARC, self.ODD = D, C, S, M, PAR, ARC, ODD
         self.done, self.ends = done, ends
 
     def path(self, i: int) -> tuple[int, ...]:

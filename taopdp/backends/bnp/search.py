@@ -14,12 +14,19 @@ class; the down branch closes the pair / vertex / arc in that class's pricing ne
 branch is a row of the master whose dual enters the pricing. Incumbents come from integral node
 solutions and from the restricted master solved as a MIP over all generated columns.
 
-When column generation has converged at a node, violated subset-row cuts over three pairs (eq.
-5) or vertices (VERTEX_ONCE) are separated from the fractional routes (Jepsen, Spoorendonk,
-Pisinger & Sørensen 2008; Keshtkaran et al. 2016 for TOP): at most :data:`CUTS_PER_ROUND` per
-round, for at most :data:`CUT_ROUNDS` rounds per node while the bound falls by
-:data:`CUT_TAIL` or more, and column generation resumes with their duals in the pricing. The cuts
-are valid for every plan and stay in the master of every later node.
+When column generation has converged at a node of depth at most :data:`CUT_DEPTH`, violated
+subset-row cuts over three pairs (eq. 5) or vertices (VERTEX_ONCE) are separated from the
+fractional routes (Jepsen, Spoorendonk, Pisinger & Sørensen 2008; Keshtkaran et al. 2016 for
+TOP): at most :data:`CUTS_PER_ROUND` per round, for at most :data:`CUT_ROUNDS` rounds per node
+while the bound falls by :data:`CUT_TAIL` or more, and column generation resumes with their
+duals in the pricing. The cuts are valid for every plan and stay in the master of every later
+node.
+
+The pricing runs at smoothed duals (Wentges 1997): ``π = a·π̄ + (1 − a)·y`` between the RMP's
+duals ``y`` and the stability centre ``π̄``, the duals of the best Lagrangian bound so far, which is
+valid at any duals of the right signs, ``Σ_i b_i π_i + Σ_g m_g max(0, best reduced profit of g at
+π)``. When the smoothed pricing brings no new column the next one runs at ``y`` itself, so a node
+converges only where the RMP's duals price out no column.
 """
 
 from __future__ import annotations
@@ -54,10 +61,18 @@ MIN_FINAL_MIP = 1.0
 START_ORDERS = 24
 #: seconds, and share of the time limit, for the arc-flow MILP when the quickest routes form no plan
 FLOW_CAP, FLOW_SHARE = 10.0, 0.2
-#: subset-row cuts: most added per separation round, separation rounds per node, the least
-#: violation of a cut added, the relative bound decrease per round below which a node stops
-#: separating, and the most cuts in all
-CUTS_PER_ROUND, CUT_ROUNDS, CUT_VIOLATION, CUT_TAIL, MAX_CUTS = 30, 30, 0.02, 1e-3, 400
+#: subset-row cuts: separation rounds per node, the relative bound decrease per round below which
+#: a node stops separating, the most cuts in all, and the deepest node (branching rows) that separates
+CUT_ROUNDS, CUT_TAIL, MAX_CUTS, CUT_DEPTH = 30, 1e-3, 400, 0
+#: per item kind, the most cuts added per round and the least violation of a cut added. Vertex cuts
+#: (Chao's TOP set) weaken the labels' dominance more than they save nodes unless few and deep
+#: (0.02 / 30 on p3.2.h: 17.6 s instead of 4.4 s; 0.2 / 10: 10.5 s, p7.4.k 18 s instead of 22 s);
+#: pair cuts need small violations (Sioux Falls taop: no cut is violated by 0.1, and 42 of 0.02
+#: or more close its root gap, 61 -> 56)
+CUTS_PER_ROUND = {"pair": 30, "vertex": 10}
+CUT_VIOLATION = {"pair": 0.02, "vertex": 0.2}
+#: weight of the stability centre in the smoothed duals of the pricing (0: price at the RMP's duals)
+SMOOTHING = 0.5
 
 
 @dataclass
@@ -333,18 +348,37 @@ class BranchAndPrice:
         bound = node.bound
         m_total = sum(self.counts)
         rounds, separated_at = 0, math.inf
+        centre: np.ndarray | None = None
+        centre_bound = math.inf
+        smooth = False                           # price at smoothed duals in this iteration
         while True:
             ok, obj, x, y = master.solve_lp()
             if not ok:
                 return -math.inf, None, master
-            new, lagrange = self._price(master, obj, y, rows, banned)
-            bound = min(bound, self._round(obj + lagrange + RC_EPS * m_total))
+            duals, base = y, obj
+            if smooth and centre is not None:
+                pi = np.asarray(y)
+                pi[:len(centre)] = SMOOTHING * centre + (1.0 - SMOOTHING) * pi[:len(centre)]
+                duals, base = master.dual_value(pi)
+            new, lagrange, exact = self._price(master, base, duals, rows, banned)
+            at = self._round(base + lagrange + RC_EPS * m_total)
+            if exact and at < centre_bound:      # the centre: the best bound of an exact pricing
+                centre, centre_bound = np.asarray(duals), at
+            bound = min(bound, at)
             self._current = min(self._current, bound)
+            if not new and duals is not y:       # smoothed duals priced out nothing: the RMP's next
+                smooth = False
+                continue
+            smooth = SMOOTHING > 0.0
             if not new:
                 bound = min(bound, self._round(obj + RC_EPS * m_total))
                 self._current = min(self._current, bound)
+            elif bound <= self._threshold():
+                return bound, None, master
+            # converged, or the rounded Lagrangian bound meets the RMP's: more columns cannot lower it
+            if not new or (self.integral and bound <= self._round(obj) and not self._artificial(x)):
                 if (self._artificial(x) or rounds >= CUT_ROUNDS or bound <= self._threshold()
-                        or separated_at - bound < CUT_TAIL * abs(separated_at)):
+                        or len(node.rows) > CUT_DEPTH or separated_at - bound < CUT_TAIL * abs(separated_at)):
                     break
                 cuts = self._separate(master, x)
                 if not cuts:
@@ -352,11 +386,6 @@ class BranchAndPrice:
                 rounds, separated_at = rounds + 1, bound
                 self.cuts.extend(cuts)
                 master.add_cuts(cuts)
-                continue
-            if bound <= self._threshold():
-                return bound, None, master
-            if self.integral and bound <= self._round(obj) and not self._artificial(x):
-                break                  # the rounded Lagrangian bound meets the RMP's: more columns cannot lower it
             master.add(new)
         if self._artificial(x):
             return -math.inf, None, master
@@ -364,7 +393,7 @@ class BranchAndPrice:
 
     def _separate(self, master: Master, x: list[float]) -> list[Cut]:
         """Violated subset-row cuts over three items of the fractional routes, most violated
-        first (at most :data:`CUTS_PER_ROUND`, each item in at most three of them).
+        first (per item kind at most :data:`CUTS_PER_ROUND`, each item in at most three of them).
 
         ``Σ_r λ_r [|r ∩ S| ≥ 2] = W2_pq + W2_ps + W2_qs − 2·W3_pqs`` for ``S = {p, q, s}``, with
         ``W2 = Aᵀ diag(λ) A`` and ``W3_p = Aᵀ diag(λ ∘ A_p) A`` over the routes' item incidence
@@ -397,20 +426,23 @@ class BranchAndPrice:
                 w3 = sub.T @ ((lam * A[:, p])[:, None] * sub)
                 row = w2[p, p + 1:]
                 lhs = row[:, None] + row[None, :] + w2[p + 1:, p + 1:] - 2.0 * w3
-                for q, r in np.argwhere(np.triu(lhs, 1) > 1.0 + CUT_VIOLATION):
+                for q, r in np.argwhere(np.triu(lhs, 1) > 1.0 + CUT_VIOLATION[kind]):
                     cut = Cut(kind, frozenset((keys[p], keys[p + 1 + q], keys[p + 1 + r])))
                     if cut not in have:
                         found.append((float(lhs[q, r]), cut))
         found.sort(key=lambda fc: -fc[0])
         out: list[Cut] = []
         uses: dict[tuple[str, int], int] = {}
+        per_kind: dict[str, int] = {}
         for _, cut in found:
-            if any(uses.get((cut.kind, i), 0) >= 3 for i in cut.items):
+            if (per_kind.get(cut.kind, 0) >= CUTS_PER_ROUND[cut.kind]
+                    or any(uses.get((cut.kind, i), 0) >= 3 for i in cut.items)):
                 continue
             out.append(cut)
+            per_kind[cut.kind] = per_kind.get(cut.kind, 0) + 1
             for i in cut.items:
                 uses[cut.kind, i] = uses.get((cut.kind, i), 0) + 1
-            if len(out) >= min(CUTS_PER_ROUND, room):
+            if len(out) >= room:
                 break
         return out
 
@@ -437,8 +469,9 @@ class BranchAndPrice:
         return [frozenset(s) for s in out]
 
     def _price(self, master: Master, obj: float, y: list[float], rows: list[BranchRow],
-               banned: list[frozenset[int]]) -> tuple[list[Column], float]:
-        """New columns, and Σ_g m_g max(0, bound on the reduced profit of g's routes).
+               banned: list[frozenset[int]]) -> tuple[list[Column], float, bool]:
+        """New columns, Σ_g m_g max(0, bound on the reduced profit of g's routes) at the duals
+        ``y`` (whose dual value is ``obj``), and whether every class was priced exactly.
 
         When the time runs out during the pricing, the Lagrangian bound at these duals still
         follows from what each class's pricing has proven so far (its completion bound at
@@ -452,6 +485,7 @@ class BranchAndPrice:
         cut_duals = [self._cut_duals(g, active) for g in range(len(self.classes))]
         for c in self.classes:
             c.pricer.proven = math.inf
+        exact = True
         try:
             for g, c in enumerate(self.classes):
                 widths = () if c.pricer.exact_cheap else HEURISTIC_WIDTHS
@@ -460,6 +494,7 @@ class BranchAndPrice:
                                            cuts=cut_duals[g])
                     self.labels += found.labels
                     if found.columns:
+                        exact &= width is None
                         break
                 for arcs, _ in found.columns:
                     col = self._add_column(g, arcs)
@@ -475,7 +510,7 @@ class BranchAndPrice:
             self._current = min(self._current, self._round(obj + rest + RC_EPS * sum(self.counts)))
             raise
         lagrange = sum(m * max(0.0, c.pricer.proven) for c, m in zip(self.classes, self.counts, strict=True))
-        return new, lagrange
+        return new, lagrange, exact
 
     def _cut_duals(self, g: int, active: list[tuple[Cut, float]]) -> CutDuals | None:
         """The cuts of positive dual as class ``g``'s pricing sees them (None: no such cut)."""
