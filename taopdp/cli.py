@@ -321,9 +321,15 @@ def import_tntp(
     lengths: Annotated[str, typer.Option(help="coords (distance of end nodes) or tntp (length column)")] = "coords",
     length_unit: Annotated[str | None, typer.Option(help="override: unit of the length column")] = None,
     name: Annotated[str | None, typer.Option(help="instance name")] = None,
+    gv_lines: Annotated[int, typer.Option("--gv-lines", help="GV loop lines of four far-apart stops, two UAVs "
+                                                              "each, for `taopdp run` (0: none, the UAVs of "
+                                                              "--uavs)", callback=at_least(0, "GV lines"))] = 0,
+    gv_seed: Annotated[int, typer.Option("--gv-seed", help="seed of the GV lines' stops")] = 0,
 ) -> None:
     """Build an instance from any TNTP network (units of the known networks are applied)."""
+    from taopdp.errors import InstanceError
     from taopdp.importers import instance_from_tntp_dir
+    from taopdp.importers.gv_lines import with_gv_lines
     from taopdp.instance import instance_to_dict
     from taopdp.output_paths import STDOUT, check_file, write_text
     from taopdp.strict_json import dumps
@@ -331,12 +337,17 @@ def import_tntp(
     check_file(output, "--output", stdout=True)
     overrides = {k: v for k, v in (("crs", crs), ("coord_unit", coord_unit), ("length_unit", length_unit))
                  if v is not None}
+    if gv_lines and (uavs.strip().lower() != "auto" or n_uavs != 2):
+        raise InstanceError("", "--gv-lines", "places two UAVs on each line itself: drop --uavs / --n-uavs")
     notes: list[str] = []
     # a city of 10,000+ vertices takes 10-30 s (units check, choice of the UAV stops): a spinner
     with Console(stderr=True).status(f"importing {folder} (network, units, UAV stops)"):
-        inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=n_uavs, reach=reach, speed=speed, budget=budget,
-                                      decay=decay, weight=weight, lengths=lengths, name=name, notes=notes,
-                                      **overrides)
+        inst = instance_from_tntp_dir(folder, uavs=uavs, n_uavs=1 if gv_lines else n_uavs, reach=reach,
+                                      speed=speed, budget=budget, decay=decay, weight=weight, lengths=lengths,
+                                      name=name, notes=notes, **overrides)
+        if gv_lines:
+            inst = with_gv_lines(inst, gv_lines, gv_seed, name=name,
+                                 source=f"taopdp import-tntp --gv-lines {gv_lines} --gv-seed {gv_seed}")
     for note in notes:
         Console(stderr=True, soft_wrap=True).print(f"note: {note}", markup=False, highlight=False)
     write_text(output, dumps(instance_to_dict(inst), indent=1) + "\n")
@@ -344,7 +355,9 @@ def import_tntp(
     show = Console(stderr=True, soft_wrap=True) if str(output) == STDOUT else console
     show.print(f"{output}: {len(inst.network.nodes)} nodes, {inst.network.n_edges} edges "
                   f"({min(lens):,.1f}–{max(lens):,.1f} m), UAVs "
-                  + ", ".join(f"{u.id} {u.start}→{u.end}" for u in inst.uavs))
+                  + ", ".join(f"{u.id} {u.start}→{u.end}" for u in inst.uavs)
+                  + ("; GV lines " + ", ".join("→".join(map(str, g.cycle)) for g in inst.gv_schedules[::2])
+                     if gv_lines else ""))
 
 
 @app.command()

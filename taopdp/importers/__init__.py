@@ -9,6 +9,8 @@
     UAV start/end vertices: explicit pairs or a far-apart pair.
 ``tntp``
     TNTP network -> single-flight instance (``taopdp import-tntp``).
+``gv_lines``
+    GV loop lines and their UAVs for an instance (``taopdp import-tntp --gv-lines``).
 ``chao``
     Chao TOP / Tsiligirides OP benchmark -> node-based instance.
 
