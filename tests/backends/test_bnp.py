@@ -12,7 +12,6 @@ import random
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 import pytest
 from brute_force import brute_force_optimum
 from tiny_instances import kite, random_instance, square, u
@@ -177,26 +176,3 @@ def test_subset_row_cuts_are_violated_by_the_lp_and_kept_by_the_optimum(formulat
     for cut, lhs in seen:
         assert len(cut.items) == 3 and lhs > 1.0 + search.CUT_VIOLATION[cut.kind] - 1e-9
         assert sum(len(cut.items & r) // 2 for r in routes) <= 1
-
-
-def test_dual_value_is_the_lp_value_at_its_optimal_duals():
-    """``Master.dual_value`` (the first term of the smoothed Lagrangian bound) gives the LP value
-    at HiGHS' optimal duals, with branching rows bounded from below and above and a cut row, and
-    moves every dual to the sign its row allows."""
-    from taopdp.backends.bnp.master import BranchRow, Column, Cut, Master
-
-    def col(g, pairs, cost):
-        return Column(g, (), tuple(pairs), (), cost, frozenset(pairs), frozenset())
-
-    rows = [BranchRow(0, "edge", 1, 1.0, math.inf), BranchRow(1, "edge", 3, 0.0, 1.0)]
-    master = Master([1, 1], [0, 1, 2, 3], [], rows, 100.0, cuts=[Cut("pair", frozenset({0, 1, 2}))])
-    master.add([col(0, [0, 1], 5.0), col(0, [1, 2], 4.0), col(1, [2, 3], 6.0), col(1, [0, 2], 3.0),
-                col(0, [1], 2.0), col(1, [3], 1.0)])
-    ok, obj, _, y = master.solve_lp()
-    assert ok
-    clipped, value = master.dual_value(np.asarray(y))
-    assert value == pytest.approx(obj, abs=1e-9)
-    signs = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, 1.0, 1.0])
-    clipped, _ = master.dual_value(signs)
-    assert clipped[2:6] == [1.0, 0.0, 1.0, 0.0]            # pair rows (≤ 1): duals ≥ 0
-    assert clipped[6] == 0.0 and clipped[8] == 1.0         # the up branch (≥ 1) ≤ 0; the cut ≥ 0

@@ -110,8 +110,6 @@ class Master:
         lo = [float(m) for m in counts] + [-INF] * (len(pair_rows) + len(vertex_rows)) + [b.lo for b in branch]
         hi = [float(m) for m in counts] + [1.0] * (len(pair_rows) + len(vertex_rows)) + [b.hi for b in branch]
         n = len(lo)
-        #: the rows' bounds (for :meth:`dual_value`)
-        self.row_lo, self.row_hi = lo, hi
         h.addRows(n, np.array(lo), np.array(hi), 0, np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int32),
                   np.zeros(0))
         h.changeObjectiveSense(highspy.ObjSense.kMaximize)
@@ -131,8 +129,6 @@ class Master:
             vals = [float(cut.coef(c)) for c in self.columns if c is not None and cut.coef(c)]
             self.cut_row.append(self.h.getNumRow())
             self.h.addRow(-INF, 1.0, len(idx), np.array(idx, dtype=np.int32), np.array(vals))
-            self.row_lo.append(-INF)
-            self.row_hi.append(1.0)
             self.cuts.append(cut)
 
     def add(self, cols: list[Column]) -> None:
@@ -189,16 +185,6 @@ class Master:
         """Convexity duals per class, pair duals, vertex duals and branching-row duals."""
         return (y[:self.n_cls], {p: y[r] for p, r in self.pair_row.items()},
                 {v: y[r] for v, r in self.vertex_row.items()}, [y[r] for r in self.branch_row])
-
-    def dual_value(self, y: np.ndarray) -> tuple[list[float], float]:
-        """``y`` with each sign a row's bounds allow (a ``≤`` row's dual ``≥ 0``, a ``≥`` row's
-        ``≤ 0``), and ``Σ_i b_i y_i`` with ``b_i`` the row's upper bound where ``y_i > 0`` and its
-        lower bound where ``y_i < 0`` (at the LP's optimal duals: its value)."""
-        lo, hi = np.asarray(self.row_lo), np.asarray(self.row_hi)
-        y = np.where(np.isfinite(lo), y, np.maximum(y, 0.0))
-        y = np.where(np.isfinite(hi), y, np.minimum(y, 0.0))
-        side = np.where(y > 0, hi, np.where(y < 0, lo, 0.0))
-        return y.tolist(), float(side @ y)
 
     def cut_duals(self, y: list[float]) -> list[float]:
         """Duals of the subset-row cuts (``≥ 0`` up to HiGHS' tolerance), in :attr:`cuts` order."""

@@ -21,12 +21,6 @@ TOP): at most :data:`CUTS_PER_ROUND` per round, for at most :data:`CUT_ROUNDS` r
 while the bound falls by :data:`CUT_TAIL` or more, and column generation resumes with their
 duals in the pricing. The cuts are valid for every plan and stay in the master of every later
 node.
-
-The pricing runs at smoothed duals (Wentges 1997): ``π = a·π̄ + (1 − a)·y`` between the RMP's
-duals ``y`` and the stability centre ``π̄``, the duals of the best Lagrangian bound so far, which is
-valid at any duals of the right signs, ``Σ_i b_i π_i + Σ_g m_g max(0, best reduced profit of g at
-π)``. When the smoothed pricing brings no new column the next one runs at ``y`` itself, so a node
-converges only where the RMP's duals price out no column.
 """
 
 from __future__ import annotations
@@ -71,8 +65,6 @@ CUT_ROUNDS, CUT_TAIL, MAX_CUTS, CUT_DEPTH = 30, 1e-3, 400, 0
 #: or more close its root gap, 61 -> 56)
 CUTS_PER_ROUND = {"pair": 30, "vertex": 10}
 CUT_VIOLATION = {"pair": 0.02, "vertex": 0.2}
-#: weight of the stability centre in the smoothed duals of the pricing (0: price at the RMP's duals)
-SMOOTHING = 0.5
 
 
 @dataclass
@@ -348,28 +340,13 @@ class BranchAndPrice:
         bound = node.bound
         m_total = sum(self.counts)
         rounds, separated_at = 0, math.inf
-        centre: np.ndarray | None = None
-        centre_bound = math.inf
-        smooth = False                           # price at smoothed duals in this iteration
         while True:
             ok, obj, x, y = master.solve_lp()
             if not ok:
                 return -math.inf, None, master
-            duals, base = y, obj
-            if smooth and centre is not None:
-                pi = np.asarray(y)
-                pi[:len(centre)] = SMOOTHING * centre + (1.0 - SMOOTHING) * pi[:len(centre)]
-                duals, base = master.dual_value(pi)
-            new, lagrange, exact = self._price(master, base, duals, rows, banned)
-            at = self._round(base + lagrange + RC_EPS * m_total)
-            if exact and at < centre_bound:      # the centre: the best bound of an exact pricing
-                centre, centre_bound = np.asarray(duals), at
-            bound = min(bound, at)
+            new, lagrange = self._price(master, obj, y, rows, banned)
+            bound = min(bound, self._round(obj + lagrange + RC_EPS * m_total))
             self._current = min(self._current, bound)
-            if not new and duals is not y:       # smoothed duals priced out nothing: the RMP's next
-                smooth = False
-                continue
-            smooth = SMOOTHING > 0.0
             if not new:
                 bound = min(bound, self._round(obj + RC_EPS * m_total))
                 self._current = min(self._current, bound)
@@ -469,9 +446,8 @@ class BranchAndPrice:
         return [frozenset(s) for s in out]
 
     def _price(self, master: Master, obj: float, y: list[float], rows: list[BranchRow],
-               banned: list[frozenset[int]]) -> tuple[list[Column], float, bool]:
-        """New columns, Σ_g m_g max(0, bound on the reduced profit of g's routes) at the duals
-        ``y`` (whose dual value is ``obj``), and whether every class was priced exactly.
+               banned: list[frozenset[int]]) -> tuple[list[Column], float]:
+        """New columns, and Σ_g m_g max(0, bound on the reduced profit of g's routes).
 
         When the time runs out during the pricing, the Lagrangian bound at these duals still
         follows from what each class's pricing has proven so far (its completion bound at
@@ -485,7 +461,6 @@ class BranchAndPrice:
         cut_duals = [self._cut_duals(g, active) for g in range(len(self.classes))]
         for c in self.classes:
             c.pricer.proven = math.inf
-        exact = True
         try:
             for g, c in enumerate(self.classes):
                 widths = () if c.pricer.exact_cheap else HEURISTIC_WIDTHS
@@ -494,7 +469,6 @@ class BranchAndPrice:
                                            cuts=cut_duals[g])
                     self.labels += found.labels
                     if found.columns:
-                        exact &= width is None
                         break
                 for arcs, _ in found.columns:
                     col = self._add_column(g, arcs)
@@ -510,7 +484,7 @@ class BranchAndPrice:
             self._current = min(self._current, self._round(obj + rest + RC_EPS * sum(self.counts)))
             raise
         lagrange = sum(m * max(0.0, c.pricer.proven) for c, m in zip(self.classes, self.counts, strict=True))
-        return new, lagrange, exact
+        return new, lagrange
 
     def _cut_duals(self, g: int, active: list[tuple[Cut, float]]) -> CutDuals | None:
         """The cuts of positive dual as class ``g``'s pricing sees them (None: no such cut)."""
