@@ -22,7 +22,16 @@ from tiny_instances import random_instance
 from taopdp.backends.alns import AlnsBackend
 from taopdp.backends.alns.pool import RoutePool, route_valuer
 from taopdp.backends.alns.problem import FastProblem
-from taopdp.backends.alns.reopt import Reoptimise, Restart, RouteOptimiser, descend, generate, route_optimiser
+from taopdp.backends.alns.reopt import (
+    Reoptimise,
+    Restart,
+    Rounding,
+    RouteOptimiser,
+    _draw,
+    descend,
+    generate,
+    route_optimiser,
+)
 from taopdp.backends.heuristic import evaluators
 from taopdp.backends.heuristic.search import Search
 from taopdp.backends.heuristic.start import start_routes
@@ -206,6 +215,76 @@ def test_rebuild_operators_keep_every_rule(op):
         changed += search.state.routes != before
         check_plan(inst, search)
     assert changed > 0
+
+
+def sioux_4_optimum_by_the_pool():
+    """Sioux with 4 UAVs: the search from the start plan, the optimiser, and the proven optimal
+    plan that column generation and the pool MIP reach (see the test above)."""
+    inst = sioux_fleet(4)
+    search, opt, pool = setup(inst)
+    start = search.state.copy_routes()
+    search.improve(True, INF)
+    descend(search, opt, pool, INF)
+    generate(pool, opt, search.state.routes, 20, INF)
+    got = pool.solve(search.state.routes, 60.0)
+    assert got is not None and got[0] == pytest.approx(SIOUX_FLEET_OPTIMA[4], abs=1e-5)
+    return inst, search, opt, pool, start, got[1]
+
+
+def test_lp_support_is_a_fractional_plan_of_pooled_routes():
+    """The LP support of the pool: pooled routes (or the plan's), weights summing to the UAVs of
+    each class, and a value between the pool MIP's and the sum of each UAV's best pooled route."""
+    inst, search, opt, pool, start, best = sioux_4_optimum_by_the_pool()
+    support = pool.support(start, 60.0)
+    assert support is not None and len(support) == len(pool.members)
+    lp = 0.0
+    for g, cols in enumerate(support):
+        assert sum(lam for lam, _ in cols) == pytest.approx(len(pool.members[g]), abs=1e-6)
+        for lam, r in cols:
+            assert lam > 0 and (tuple(r) in pool.routes[g] or r in start)
+            lp += lam * pool.value(pool.members[g][0], r)
+    assert lp >= SIOUX_FLEET_OPTIMA[4] - 1e-6
+    assert lp <= sum(max(pool.routes[g].values()) * len(m) for g, m in enumerate(pool.members)) + 1e-6
+
+
+def test_rounding_takes_the_routes_of_an_integral_lp():
+    """With a pool of the optimal plan's routes and the start plan's, the LP is the optimal plan
+    (weight 1 each): a rounding restart from the start plan rebuilds exactly that plan."""
+    inst, search, opt, _, start, best = sioux_4_optimum_by_the_pool()
+    small = RoutePool(search.problem, route_valuer(search.objective, search.problem))
+    small.add(best)
+    small.add(start)
+    search.state.set_routes(start)
+    rng = random.Random(3)
+    assert Rounding(opt, small, start, 3, INF)(search, rng) == {}
+    assert search.state.routes == best
+    assert check_plan(inst, search) == pytest.approx(SIOUX_FLEET_OPTIMA[4], abs=1e-5)
+
+
+def test_rounding_restarts_keep_every_rule():
+    """Rounding restarts over the pool after column generation on Sioux with 4 UAVs (where two
+    routes of the LP support can leave a third UAV without any route), 12 times from whatever the
+    last one left: verified plans never above the optimum, or (``None``) the plan unchanged."""
+    inst, search, opt, pool, start, _ = sioux_4_optimum_by_the_pool()
+    op = Rounding(opt, pool, start, 3, INF)
+    rng = random.Random(11)
+    done = 0
+    for _ in range(12):
+        before = search.state.copy_routes()
+        if op(search, rng) is None:
+            assert search.state.routes == before
+            continue
+        done += 1
+        assert check_plan(inst, search) <= SIOUX_FLEET_OPTIMA[4] + 1e-6
+    assert done > 0
+
+
+def test_draw_is_proportional_to_the_weights():
+    rng = random.Random(0)
+    routes = [(0.75, [0]), (0.25, [1]), (0.0, [2])]
+    picks = [_draw(routes, rng)[0] for _ in range(4000)]
+    assert picks.count(2) == 0
+    assert picks.count(0) / len(picks) == pytest.approx(0.75, abs=0.03)
 
 
 def test_optimiser_only_for_compiled_terms():

@@ -38,6 +38,8 @@ if TYPE_CHECKING:
 
 #: most seconds kept for the pool MIP at the end (and given to each MIP), whatever the limit
 MIP_RESERVE = 0.1
+#: smallest LP weight of a route in the support of the relaxation (:meth:`RoutePool.support`)
+SUPPORT_TOL = 1e-6
 
 
 def route_valuer(objective, pb: Problem) -> Callable[[int, list[int]], float] | None:
@@ -114,6 +116,21 @@ class RoutePool:
             return None
         sigma, pair_dual, vertex_dual, _ = lp.duals(y)
         return [(sigma[g], pair_dual, vertex_dual) for g in self.cls]
+
+    def support(self, routes: list[list[int]], time_limit: float) -> list[list[tuple[float, list[int]]]] | None:
+        """Per UAV class: the pooled routes of positive weight ``λ`` in the LP relaxation of the
+        set packing (with the plan ``routes``), as ``(λ, route)``; ``None`` if the LP is not
+        solved within ``time_limit`` seconds."""
+        lp, cols = self._master(routes)
+        lp.h.setOptionValue("time_limit", max(time_limit, 0.01))
+        ok, _, x, _ = lp.solve_lp()
+        if not ok:
+            return None
+        out: list[list[tuple[float, list[int]]]] = [[] for _ in self.routes]
+        for c, lam in zip(cols, x, strict=True):
+            if lam > SUPPORT_TOL:
+                out[c.cls].append((lam, list(c.vertices)))
+        return out
 
     def _master(self, routes: list[list[int]]) -> tuple[Master, list[Column]]:
         """The set-packing model over the pool (the best :attr:`cap` routes per class and the

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from itertools import pairwise
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -127,19 +128,25 @@ class RouteOptimiser:
         """The routes of UAV ``k`` of reduced profit above ``sigma`` at arc values ``alpha``
         (at most the pricing's), arcs ``banned`` closed, within the search's budget, best first.
 
-        The heuristic labelling (:data:`WIDTH` labels per vertex, elementary paths) always runs;
-        the exact one as well (with ``first``: only when the heuristic one found nothing) while
-        it ends within ``exact_cap`` seconds: the first time it does not switches it off for
-        good. The exact labelling is ``bnp``'s ng-route relaxation with DSSR, whose columns are
-        the elementary paths among the best relaxed ones; without ``first`` it runs again (the
-        ng-sets grown) until its best column is worth its bound on every elementary route."""
+        The exact labelling runs while it ends within ``exact_cap`` seconds (the first time it
+        does not switches it off for good); it is ``bnp``'s ng-route relaxation with DSSR, whose
+        columns are the elementary paths among the best relaxed ones, and without ``first`` it
+        runs again (the ng-sets grown) until its best column is worth its bound on every
+        elementary route. The heuristic labelling (:data:`WIDTH` labels per vertex, elementary
+        paths) runs when the exact one does not or found nothing; with ``first`` (column
+        generation) it runs first and the exact one only when it found nothing. (On the recorded
+        Anaheim flights one heuristic run, plain Python, took about twice the time of one run of
+        the compiled exact labelling: 24 against 13 ms.)"""
         pb = self.pb
         u = pb.uavs[k]
         pricer = self.pricers[k]
         found: dict[tuple[int, ...], float] = {}
-        for width in (WIDTH, None):
+        exact_first = self.exact and not first
+        for width in ((None, WIDTH) if exact_first else (WIDTH, None)):
             if width is None and (not self.exact or (first and found)):
-                break
+                continue
+            if width is not None and exact_first and found:
+                continue
             until = deadline if width is not None else min(deadline, time.perf_counter() + self.exact_cap)
             try:
                 while True:
@@ -150,9 +157,9 @@ class RouteOptimiser:
                     if width is not None or first or not got.columns or got.columns[0][1] >= got.best - RC_EPS:
                         break
             except OutOfTime:
-                if width is None:
-                    self.exact = False
-                break
+                if width is not None:
+                    break
+                self.exact = False
         verts = self.arc_vertex[k]
         out = []
         for arcs in sorted(found, key=lambda a: -found[a]):
@@ -271,3 +278,78 @@ class Restart:
         rebuild(state, self.opt, self.pool, order, self.choice, self.deadline, rng)
         descend(search, self.opt, self.pool, self.deadline)
         return {}
+
+
+def _draw(weighted: list[tuple[float, list[int]]], rng: random.Random) -> list[int]:
+    """One route of ``weighted`` (``(weight, route)``), drawn with probability ∝ its weight."""
+    x = rng.random() * sum(w for w, _ in weighted)
+    for w, r in weighted:
+        x -= w
+        if x < 0:
+            return r
+    return weighted[-1][1]
+
+
+@dataclass(frozen=True)
+class Rounding:
+    """A restart by randomised rounding of the pool's LP relaxation (Raghavan & Thompson 1987)
+    as a destroy-and-rebuild operator. The LP of the set packing over the pool, with the current
+    plan, is solved (:meth:`~.pool.RoutePool.support`); every route goes back to the start plan;
+    then, in random order, each UAV takes a route of its class's LP support, drawn with
+    probability ∝ ``λ`` among those that keep the sharing rule with the routes taken before it
+    (pairs under PAIR_ONCE, vertices under VERTEX_ONCE), or, when none does, one of its
+    ``choice`` best routes against the others (the shortest route that keeps the rule when it
+    finds none). Each UAV's route keeps the rule with the routes taken before it, and those taken
+    after it keep it with its route, so the plan does. A UAV left without any route that keeps
+    the rule goes first in the next try (at most one try per UAV). Then local search and
+    :func:`descend`. Leaves nothing to repair; ``None`` (plan unchanged) if the LP is not solved
+    in time or every try left a UAV without a route."""
+
+    opt: RouteOptimiser
+    pool: RoutePool
+    start: list[list[int]]
+    choice: int
+    deadline: float
+
+    def __call__(self, search: Search, rng: random.Random) -> Touched | None:
+        state = search.state
+        support = self.pool.support(state.routes, self.deadline - time.perf_counter())
+        if support is None:
+            return None
+        saved = state.copy_routes()
+        order = list(range(len(state.routes)))
+        rng.shuffle(order)
+        for _ in order:
+            stuck = self._round(search, support, order, rng)
+            if stuck is None:
+                search.improve(False, self.deadline)
+                descend(search, self.opt, self.pool, self.deadline)
+                return {}
+            order.remove(stuck)
+            order.insert(0, stuck)
+        state.set_routes(saved)
+        return None
+
+    def _round(self, search: Search, support: list[list[tuple[float, list[int]]]], order: list[int],
+               rng: random.Random) -> int | None:
+        """One rounding in ``order`` from the start plan; the UAV left without a route, or ``None``."""
+        state, pb = search.state, search.problem
+        state.set_routes(self.start)
+        pair_once, vertex_once = pb.sharing.pair_once, pb.sharing.vertex_once
+        pairs: set[int] = set()
+        verts: set[int] = set()
+        for k in order:
+            fit = [(lam, r) for lam, r in support[self.pool.cls[k]]
+                   if not (pair_once and pairs.intersection(pb.arc[a][b][1] for a, b in pairwise(r)))
+                   and not (vertex_once and verts.intersection(v for v in r if not pb.depot[v]))]
+            if fit:
+                state.set_route(k, _draw(fit, rng))
+            else:
+                rebuild(state, self.opt, self.pool, [k], self.choice, self.deadline, rng)
+                if state.conflicts(k) and not state.reset_to_shortest(k):
+                    return k
+            if pair_once:
+                pairs.update(state.rp[k])
+            if vertex_once:
+                verts.update(v for v in state.routes[k] if not pb.depot[v])
+        return None

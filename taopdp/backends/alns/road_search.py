@@ -5,10 +5,11 @@ Start with ``greedy``'s start plan and a short iterated local search
 :mod:`~.pool` exists) and ``bnp``'s pricing network compiles its terms (:mod:`~.reopt`): block
 coordinate ascent (each route replaced by its best route against the others, then local search),
 column generation over the pool and the set-packing MIP (:data:`CG_ROUNDS` rounds or fewer for
-many UAVs, at most :data:`CG_SHARE` of the time limit), then up to :data:`RESTARTS` randomised restarts (GRASP);
-every route they build is pooled. Then, until the time limit or ``patience`` iterations without a
-new best plan: draw a destroy and a repair operator by roulette wheel
-(:class:`~.adaptive.RouletteWheel`; the destroy operators of :mod:`~.operators` and the
+many UAVs, at most :data:`CG_SHARE` of the time limit), then up to :data:`RESTARTS` restarts by
+randomised rounding of the pool's LP relaxation (:class:`~.reopt.Rounding`, at most
+:data:`RESTART_SHARE` of the time limit); every route they build is pooled. Then, until the time
+limit or ``patience`` iterations without a new best plan: draw a destroy and a repair operator by
+roulette wheel (:class:`~.adaptive.RouletteWheel`; the destroy operators of :mod:`~.operators` and the
 destroy-and-rebuild ones of :mod:`~.reopt`), destroy, repair the touched routes, accept or reject
 by simulated annealing (:class:`~.adaptive.Annealing`), and credit both operators with the segment
 score of the outcome. A new best plan gets a full local search over all routes (route exchanges)
@@ -28,7 +29,7 @@ from taopdp.backends.alns import operators
 from taopdp.backends.alns.adaptive import Annealing, RouletteWheel, iteration_outcome, loop_result
 from taopdp.backends.alns.pool import MIP_RESERVE, RoutePool, route_valuer
 from taopdp.backends.alns.problem import FastProblem
-from taopdp.backends.alns.reopt import Reoptimise, Restart, descend, generate, route_optimiser
+from taopdp.backends.alns.reopt import Reoptimise, Restart, Rounding, descend, generate, route_optimiser
 from taopdp.backends.base import RawSolution
 from taopdp.backends.heuristic.acceptance import ThresholdAcceptance
 from taopdp.backends.heuristic.perturbation import Ruin
@@ -47,8 +48,9 @@ REOPTIMISE = ((0, 3), (1, 1))
 #: rounds), and the share of the time limit they may take (with 10 UAVs the MIP over many rounds'
 #: routes took the time the restarts use better: anaheim-fleet10 129.15 after 8 rounds, 135.85 after 2)
 CG_ROUNDS, CG_CALLS, CG_SHARE = 8, 24, 0.5
-#: randomised restarts after the column generation: most restarts, share of the time limit
-RESTARTS, RESTART_SHARE = 8, 0.25
+#: restarts by randomised rounding of the pool's LP after the column generation
+#: (:class:`~.reopt.Rounding`): most restarts, share of the time limit
+RESTARTS, RESTART_SHARE = 64, 0.75
 #: best routes each route of a :class:`~.reopt.Restart` is drawn from
 RESTART_CHOICE = 3
 #: shortest time limit HiGHS is given for a pool MIP (:meth:`~taopdp.backends.bnp.master.Master.solve_mip`)
@@ -139,9 +141,9 @@ def solve_road(backend: AlnsBackend, search: Search, declared: Formulation, rout
         log.append(f"column generation: {len(pool)} routes after {time.perf_counter() - t0:.3f} s")
     if opt is not None and pool is not None and RESTART_SHARE > 0:
         until = min(deadline - reserve, time.perf_counter() + RESTART_SHARE * limit)
-        grasp, restarts = Restart(opt, pool, routes, RESTART_CHOICE, until), 0
+        rounding, restarts = Rounding(opt, pool, routes, RESTART_CHOICE, until), 0
         while restarts < RESTARTS and time.perf_counter() < until:
-            grasp(search, rng)
+            rounding(search, rng)
             restarts += 1
             if search.value() > best + eps:
                 plan = search.plan()
