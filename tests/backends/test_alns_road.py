@@ -261,6 +261,21 @@ def test_rounding_takes_the_routes_of_an_integral_lp():
     assert check_plan(inst, search) == pytest.approx(SIOUX_FLEET_OPTIMA[4], abs=1e-5)
 
 
+def test_rounding_of_the_current_plan_is_a_grasp_restart():
+    """When the LP's solution is the current plan (a pool of its routes only), a rounding restart
+    is the GRASP restart: the same plan from the same random draws."""
+    inst, search, opt, _, start, best = sioux_4_optimum_by_the_pool()
+    small = RoutePool(search.problem, route_valuer(search.objective, search.problem))
+    small.add(best)
+    search.state.set_routes(best)
+    assert Rounding(opt, small, start, 3, INF)(search, random.Random(5)) == {}
+    rounded = search.state.copy_routes()
+    search.state.set_routes(best)
+    Restart(opt, small, start, 3, INF)(search, random.Random(5))
+    assert search.state.routes == rounded
+    check_plan(inst, search)
+
+
 def test_rounding_restarts_keep_every_rule():
     """Rounding restarts over the pool after column generation on Sioux with 4 UAVs (where two
     routes of the LP support can leave a third UAV without any route), 12 times from whatever the

@@ -302,8 +302,10 @@ class Rounding:
     finds none). Each UAV's route keeps the rule with the routes taken before it, and those taken
     after it keep it with its route, so the plan does. A UAV left without any route that keeps
     the rule goes first in the next try (at most one try per UAV). Then local search and
-    :func:`descend`. Leaves nothing to repair; ``None`` (plan unchanged) if the LP is not solved
-    in time or every try left a UAV without a route."""
+    :func:`descend`. When the LP's solution is the current plan, rounding would only rebuild it:
+    a :class:`Restart` instead (anaheim-fleet10, 10 UAVs at 5 s: 129.15 with rounding alone,
+    135.85 with the GRASP restart). Leaves nothing to repair; ``None`` (plan unchanged) if the LP
+    is not solved in time or every try left a UAV without a route."""
 
     opt: RouteOptimiser
     pool: RoutePool
@@ -316,6 +318,9 @@ class Rounding:
         support = self.pool.support(state.routes, self.deadline - time.perf_counter())
         if support is None:
             return None
+        current = [sorted(tuple(state.routes[k]) for k in m) for m in self.pool.members]
+        if all(sorted(tuple(r) for _, r in s) == c for s, c in zip(support, current, strict=True)):
+            return Restart(self.opt, self.pool, self.start, self.choice, self.deadline)(search, rng)
         saved = state.copy_routes()
         order = list(range(len(state.routes)))
         rng.shuffle(order)
