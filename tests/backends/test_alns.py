@@ -234,8 +234,9 @@ def test_dense_local_search_moves():
 
 def test_dense_same_seed_same_plan():
     inst = instance_from_chao(CHAO / "p3.4.k.txt")
-    a = solve(fast_alns(), inst, "top", seed=2, time_limit=120)
-    b = solve(fast_alns(), inst, "top", seed=2, time_limit=120)
+    backend = AlnsBackend(patience=60, restart=20, dense_pool_every=100)
+    a = solve(backend, inst, "top", seed=2, time_limit=120)
+    b = solve(backend, inst, "top", seed=2, time_limit=120)
     assert a.termination is b.termination is TerminationCondition.COMPLETED
     assert a.plan == b.plan
     assert a.info["pool_mips"] > 0                       # the MIP step ran, and is deterministic

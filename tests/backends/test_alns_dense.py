@@ -1,18 +1,17 @@
 """The compiled moves of the dense (TOP) engine of ``alns`` (taopdp.backends.alns.dense_jit)
 against plain scans in Python.
 
-Each move runs on a random plan (noisy fills after random removals on Chao instances) and is
-checked against a scan of every alternative: the exchange ``replace`` makes gains what the best
-(removed vertex, position, candidate) triple gains; after ``fill`` no free candidate fits
-anywhere; after ``two_opt`` no reversal and no single-vertex move shortens the route; after
-``relocate`` / ``cross`` none of their moves shortens the plan; ``improve`` reaches a plan none
-of these moves changes. Every plan keeps the budgets and the vertex-once rule, and the packed
-lengths equal a recount.
+Each move runs on random plans (random insertions after random removals on Chao instances) and
+is checked against a scan of every alternative: the exchange ``replace`` makes gains what the
+best (removed vertex, position, candidate) triple gains (and one of equal prize shortens the
+route); after ``fill`` no free candidate fits anywhere; after ``two_opt`` no reversal and no
+single-vertex move shortens the route; after ``relocate`` / ``cross`` none of their moves
+shortens the plan; ``improve`` reaches a plan none of these moves changes. Every plan keeps the
+budgets and the vertex-once rule, and the packed lengths equal a recount.
 """
 
 from __future__ import annotations
 
-import math
 import random
 from itertools import pairwise
 from pathlib import Path
@@ -45,19 +44,22 @@ def _engine(name: str) -> DenseEngine:
 
 
 def _plans(name: str, n: int, seed: int = 5):
-    """``n`` random plans of instance ``name``: a noisy fill after random removals each, with
-    the packed arrays ``(engine, R, cnt, length, budget)``."""
+    """``n`` random plans of instance ``name``: after random removals each, free candidates in
+    random order at random positions while they fit, with the packed arrays
+    ``(engine, R, cnt, length, budget)``."""
     engine = _engine(name)
     rng = random.Random(seed)
     for _ in range(n):
         for _ in range(3):
             engine.random_removal(rng)
-        R, cnt, length, budget = engine.pack()
-        dense_jit.fill(engine.D, engine.cand, engine.cprize, R, cnt, length, budget, engine.free,
-                       np.ones(len(engine.cand), dtype=bool), 0.8, 1.0, engine.tiny,
-                       np.zeros(len(cnt), dtype=bool))
-        engine.removed[:] = False
-        engine.unpack(R, cnt, length)
+        for c in rng.sample(range(len(engine.cand)), len(engine.cand)):
+            k = rng.randrange(len(engine.routes))
+            r, v = engine.routes[k], int(engine.cand[c])
+            p = rng.randrange(len(r) - 1)
+            if engine.free[c] and engine.length[k] + _ins(engine.Dl, r, p, v) <= engine.budget[k]:
+                r.insert(p + 1, v)
+                engine.free[c] = False
+                engine.length[k] = engine.route_length(r)
         _check(engine)
         yield (engine, *engine.pack())
 
@@ -81,7 +83,7 @@ def _ins(D, r: list[int], p: int, v: int) -> float:
 
 def _best_exchange(engine: DenseEngine, k: int) -> float:
     """The gain of the best exchange of a visited vertex of route ``k`` for a free candidate
-    (inserted anywhere but next to it) that fits the budget, from every triple; 0 if none."""
+    (in its place or anywhere but next to it) that fits the budget, from every triple; 0 if none."""
     r, D = engine.routes[k], engine.Dl
     best = 0.0
     for i in range(1, len(r) - 1):
@@ -89,28 +91,66 @@ def _best_exchange(engine: DenseEngine, k: int) -> float:
         room = engine.budget[k] - engine.length[k] + save
         for c in np.flatnonzero(engine.free):
             gain = engine.cprize[c] - engine.prize[r[i]]
-            if gain > best and min((_ins(D, r, p, int(engine.cand[c])) for p in range(len(r) - 1)
-                                    if p not in (i - 1, i)), default=math.inf) <= room:
+            v = int(engine.cand[c])
+            here = D[r[i - 1]][v] + D[v][r[i + 1]] - D[r[i - 1]][r[i + 1]]
+            costs = [here] + [_ins(D, r, p, v) for p in range(len(r) - 1) if p not in (i - 1, i)]
+            if gain > best and min(costs) <= room:
                 best = gain
     return best
 
 
 @pytest.mark.parametrize("name", ["p4.3.e", "p7.2.n", "p5.3.w"])
 def test_replace_makes_the_best_exchange(name):
-    checked = 0
+    """The prize gained is the best triple's; with no gain, an exchange shortens the route."""
+    gained = 0
     for engine, R, cnt, length, budget in _plans(name, 10):
         for k in range(len(cnt)):
             expect = _best_exchange(engine, k)
-            value = engine.value()
+            value, before = engine.value(), engine.length[k]
             made = dense_jit.replace(engine.D, engine.cand, engine.cpos, engine.cprize, R, cnt, length, budget,
                                      engine.free, k)
             engine.unpack(R, cnt, length)
             _check(engine)
-            assert made == (expect > 0)
             assert engine.value() == pytest.approx(value + expect)
-            checked += made
+            if expect > 0:
+                assert made
+                gained += 1
+            elif made:                                  # an exchange of equal prize shortens
+                assert engine.length[k] < before
             R, cnt, length, budget = engine.pack()
-    assert checked > 0
+    assert gained > 0
+
+
+@pytest.mark.parametrize("name", ["p5.3.w"])
+def test_replace_takes_back_a_longer_swap_of_equal_prize(name):
+    """In a plan where no move applies, a visited vertex is swapped in place for a free one of
+    equal prize that lengthens the route: ``replace`` then makes an exchange of equal prize
+    that shortens it again."""
+    engine = _engine(name)
+    engine.improve(list(range(len(engine.routes))), None, 0.0)
+    D, swapped = engine.Dl, 0
+    for k, r in enumerate(engine.routes):
+        for i in range(1, len(r) - 1):
+            for c in np.flatnonzero(engine.free):
+                x = int(engine.cand[c])
+                longer = D[r[i - 1]][x] + D[x][r[i + 1]] - D[r[i - 1]][r[i]] - D[r[i]][r[i + 1]]
+                if engine.cprize[c] == engine.prize[r[i]] and 1e-6 < longer <= engine.budget[k] - engine.length[k]:
+                    break
+            else:
+                continue
+            engine.free[engine.pos[r[i]]], engine.free[c] = True, False
+            r[i] = x
+            engine.length[k] = engine.route_length(r)
+            value, before = engine.value(), engine.length[k]
+            R, cnt, length, budget = engine.pack()
+            assert dense_jit.replace(engine.D, engine.cand, engine.cpos, engine.cprize, R, cnt, length, budget,
+                                     engine.free, k)
+            engine.unpack(R, cnt, length)
+            _check(engine)
+            assert engine.value() == value and engine.length[k] < before - 1e-6
+            swapped += 1
+            break
+    assert swapped > 0
 
 
 @pytest.mark.parametrize("name", ["p4.2.o", "p6.3.n"])
@@ -164,17 +204,18 @@ def test_two_opt_leaves_no_shortening(name):
 def test_relocate_and_cross_shorten_the_plan(name):
     made = 0
     for engine, R, cnt, length, budget in _plans(name, 4):
-        for move in (dense_jit.relocate, dense_jit.cross):
-            while True:
-                total, value = sum(engine.length), engine.value()
-                a, b = move(engine.D, R, cnt, length, budget)
-                engine.unpack(R, cnt, length)
-                _check(engine)
-                assert engine.value() == value
-                if a < 0:
-                    break
-                made += 1
-                assert sum(engine.length) < total - 1e-9
+        while True:
+            total, value = sum(engine.length), engine.value()
+            a, _ = dense_jit.relocate(engine.D, R, cnt, length, budget)
+            if a < 0:
+                a, _ = dense_jit.cross(engine.D, R, cnt, length, budget)
+            engine.unpack(R, cnt, length)
+            _check(engine)
+            assert engine.value() == value
+            if a < 0:
+                break
+            made += 1
+            assert sum(engine.length) < total - 1e-9
         # none left: every move of a vertex to another route that fits lengthens the two
         D = engine.Dl
         for a, ra in enumerate(engine.routes):

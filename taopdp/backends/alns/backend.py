@@ -84,7 +84,9 @@ class AlnsBackend(Backend):
         :data:`~.pool.MIP_RESERVE` seconds) kept for the last one.
     dense_start, dense_pool_every
         ``start`` and ``pool_every`` of the dense (TOP) loop (:func:`~.dense_search.solve_dense`;
-        0.05 and 100 gave 41-43 instead of 38 of 106 Chao instances at the best known in 1 s).
+        0.05 gave 41-43 instead of 38 of 106 Chao instances at the best known in 1 s; with the
+        compiled moves no pool MIP, 0, gave 51-52 of a 60-instance set where every 1000-3000
+        iterations gave 47-52: a MIP over the pool costs 0.1-0.2 s of the second).
     """
 
     name = "alns"
@@ -96,7 +98,7 @@ class AlnsBackend(Backend):
     def __init__(self, patience: int = 1500, restart: int = 150, start: float = 0.02,
                  cooling: float = 0.99, max_interior: int | None = None, max_span: int | None = None,
                  ils_rounds: int = 10, ils_share: float = 0.2, pool_every: int = 50,
-                 mip_share: float = 0.1, dense_start: float = 0.05, dense_pool_every: int = 100) -> None:
+                 mip_share: float = 0.1, dense_start: float = 0.05, dense_pool_every: int = 0) -> None:
         self.patience, self.restart = patience, restart
         self.pool_every, self.mip_share = pool_every, mip_share
         self.ils_rounds, self.ils_share = ils_rounds, ils_share

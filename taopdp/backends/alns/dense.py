@@ -18,11 +18,13 @@ et al. 2009's insert/shake ILS):
 - 2-opt / or-opt on the touched routes (shorter routes leave room), then noisy best-ratio
   insertion (prize^power / extra length, the ratio scaled by a random factor; optionally the
   vertices just removed wait), then local search until none applies: 2-opt and or-opt,
-  replacement of a visited vertex by an unvisited one of higher prize anywhere in the same route,
+  replacement of a visited vertex by an unvisited one (in its place or anywhere else in the
+  route) for more prize, or for as much prize and a shorter route,
   relocation of a vertex to another route and 2-opt* between routes (both shorten the routes
   together), and insertion again;
-- simulated-annealing acceptance (:class:`~.adaptive.Annealing`); every route built goes into the
-  pool (:class:`~.pool.RoutePool`), whose set-packing MIP recombines them now and then.
+- simulated-annealing acceptance (:class:`~.adaptive.Annealing`); with ``dense_pool_every`` every
+  route built goes into the pool (:class:`~.pool.RoutePool`), whose set-packing MIP recombines
+  them now and then (off by default: at 1 s it costs more than it gains).
 """
 
 from __future__ import annotations

@@ -174,9 +174,11 @@ def two_opt(D, R, cnt, length, k):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def replace(D, cand, pos, cprize, R, cnt, length, budget, free, k):  # pragma: no cover - compiled
-    """The best exchange of a visited vertex of route ``k`` for a free candidate of higher prize
-    inserted at any position not next to it, if the route stays within its budget; whether made.
-    The three cheapest positions per candidate suffice (removing a vertex bars two)."""
+    """The best exchange of a visited vertex of route ``k`` for a free candidate inserted in its
+    place or at any position not next to it, if the route stays within its budget: the most prize gained, and
+    among those the most length saved (an exchange of equal prize must shorten the route, which
+    leaves room for insertions); whether made. The three cheapest positions per candidate
+    suffice (removing a vertex bars two)."""
     n = cnt[k]
     if n < 3:
         return False
@@ -190,9 +192,10 @@ def replace(D, cand, pos, cprize, R, cnt, length, budget, free, k):  # pragma: n
         pv[i] = cprize[pos[v]]
         low = min(low, pv[i])
     spare = budget[k] - length[k]
-    best, bi, bp, bc = 0.0, -1, -1, -1
+    bar = 1e-9 * (1.0 + length[k])
+    best, short, bi, bp, bc = 0.0, bar, -1, -1, -1
     for c in range(len(cand)):
-        if not free[c] or cprize[c] <= low:
+        if not free[c] or cprize[c] < low:
             continue
         x = cand[c]
         c1 = c2 = c3 = INF
@@ -208,7 +211,7 @@ def replace(D, cand, pos, cprize, R, cnt, length, budget, free, k):  # pragma: n
                 c3, p3 = d, p
         for i in range(1, m_in + 1):
             g = cprize[c] - pv[i]
-            if not g > best:
+            if g < best:
                 continue
             if p1 != i - 1 and p1 != i:
                 d, p = c1, p1
@@ -216,14 +219,23 @@ def replace(D, cand, pos, cprize, R, cnt, length, budget, free, k):  # pragma: n
                 d, p = c2, p2
             else:
                 d, p = c3, p3
-            if p >= 0 and d <= spare + save[i]:
-                best, bi, bp, bc = g, i, p, c
+            u, w = R[k, i - 1], R[k, i + 1]
+            here = D[u, x] + D[x, w] - D[u, w]          # in the place of the removed vertex
+            if here <= d:
+                d, p = here, -1
+            if d > spare + save[i]:
+                continue
+            if g > best or save[i] - d > short:      # more prize, or as much and shorter
+                best, short, bi, bp, bc = g, save[i] - d, i, p, c
     if bi < 0:
         return False
     out = R[k, bi]
     old = R[k, :n].copy()
-    _insert(R, cnt, k, bp, cand[bc])
-    _delete(R, cnt, k, bi + 1 if bp < bi else bi)
+    if bp < 0:
+        R[k, bi] = cand[bc]
+    else:
+        _insert(R, cnt, k, bp, cand[bc])
+        _delete(R, cnt, k, bi + 1 if bp < bi else bi)
     new = route_length(D, R, cnt, k)
     if new > budget[k]:                       # rounding: keep the route as it was
         R[k, :n] = old

@@ -1,7 +1,8 @@
 """The ALNS of ``alns`` for prize-only objectives on dense graphs (the TOP benchmarks).
 
-The adaptive loop of :mod:`~.road_search` (roulette wheels, annealing, restarts, the pool MIP of
-:mod:`~.pool`) on the numpy engine of :mod:`~.dense`.
+The adaptive loop of :mod:`~.road_search` (roulette wheels, annealing, restarts, optionally the
+pool MIP of :mod:`~.pool`) on the engine of :mod:`~.dense`, whose repair and local search are
+compiled (:mod:`~.dense_jit`; compiled or loaded from numba's cache before the clock starts).
 """
 
 from __future__ import annotations
@@ -27,11 +28,15 @@ if TYPE_CHECKING:
 #: whether the vertices just removed wait until the first insertions are done
 DENSE_REPAIRS = tuple((noise, power, out) for out in (False, True) for noise, power in
                       ((0.0, 1.0), (0.2, 1.0), (0.5, 1.0), (0.2, 2.0)))
+#: the dense loop's patience is ``patience`` times this: its iterations are compiled and cost
+#: about a tenth of a road-graph iteration (0.1-0.3 ms on the Chao set)
+PATIENCE_SCALE = 5
 
 
 def solve_dense(backend: AlnsBackend, search: Search, declared: Formulation, routes: list[list[int]],
                 rng: random.Random, t0: float, limit: float) -> RawSolution:
-    """The ALNS of :mod:`.dense` (prize-only objective on a dense graph) with the pool MIP."""
+    """The ALNS of :mod:`.dense` (prize-only objective on a dense graph), with the pool MIP when
+    ``backend.dense_pool_every`` is set."""
     t = time.perf_counter()            # numba's import and compile or cache load are not the search's
     from taopdp.backends.alns.dense_jit import warm_up
 
@@ -79,7 +84,7 @@ def solve_dense(backend: AlnsBackend, search: Search, declared: Formulation, rou
         log.append(f"pool MIP {mips} ({len(pool)} routes): {best:g} after {found_at:.3f} s")
         return True
 
-    while stale < backend.patience:
+    while stale < backend.patience * PATIENCE_SCALE:
         if time.perf_counter() > deadline - reserve:
             ok = False
             break
