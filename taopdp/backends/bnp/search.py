@@ -357,6 +357,8 @@ class BranchAndPrice:
                 if (self._artificial(x) or rounds >= CUT_ROUNDS or bound <= self._threshold()
                         or len(node.rows) > CUT_DEPTH or separated_at - bound < CUT_TAIL * abs(separated_at)):
                     break
+                if not node.rows and not rounds:     # the root LP before its cuts: a first restricted MIP
+                    self._incumbent_mip(0.5 * self._left(), 10.0)
                 cuts = self._separate(master, x)
                 if not cuts:
                     break
