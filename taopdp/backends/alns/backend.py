@@ -107,7 +107,7 @@ class AlnsBackend(Backend):
         self.dense_start, self.dense_pool_every = dense_start, dense_pool_every
 
     def version(self) -> str:
-        return "3"
+        return "4"   # bump when plans change: cached experiment rows of another version are flagged
 
     def settings(self) -> dict:
         return {"patience": self.patience, "restart": self.restart, "start": self.start,
