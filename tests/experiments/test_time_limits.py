@@ -97,3 +97,11 @@ def test_execute_run_passes_the_limit(monkeypatch, grid_instance, grid_gt):
 
 class _Stop(Exception):
     pass
+
+
+def test_the_anaheim_10s_spec_is_the_study_at_10_s():
+    full = load_spec(ROOT / "experiments" / "anaheim-static.toml")
+    limited = load_spec(ROOT / "experiments" / "anaheim-static-10s.toml")
+    assert {r.time_limit for r in limited.runs()} == {10.0}
+    strip = [(r.scenario, r.start, r.policy, r.coverage, r.seed, r.backend, r.flights) for r in full.runs()]
+    assert [(r.scenario, r.start, r.policy, r.coverage, r.seed, r.backend, r.flights) for r in limited.runs()] == strip
