@@ -324,7 +324,8 @@ def import_tntp(
     gv_lines: Annotated[int, typer.Option("--gv-lines", help="GV loop lines of four far-apart stops, two UAVs "
                                                               "each, for `taopdp run` (0: none, the UAVs of "
                                                               "--uavs)", callback=at_least(0, "GV lines"))] = 0,
-    gv_seed: Annotated[int, typer.Option("--gv-seed", help="seed of the GV lines' stops")] = 0,
+    gv_seed: Annotated[int, typer.Option("--gv-seed", help="seed of the GV lines' stops",
+                                         callback=at_least(0, "seed"))] = 0,
 ) -> None:
     """Build an instance from any TNTP network (units of the known networks are applied)."""
     from taopdp.errors import InstanceError

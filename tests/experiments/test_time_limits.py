@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from taopdp.experiments.grid import ResultCache, execute_run, plan_runs
+from taopdp.experiments.grid import execute_run, plan_runs
 from taopdp.experiments.spec import RunSpec, SpecError, load_spec, spec_from_dict
 from taopdp.instance import load_instance
 from taopdp.monitoring.estimation import dataset_from_spec
@@ -65,14 +65,17 @@ def test_run_key_holds_the_limit_only_when_set(grid_instance, grid_gt):
     assert len(set(keys)) == 3
 
 
-def test_shipped_caches_keep_their_keys():
-    """A spec without time limits has the run keys of the caches written before the field existed:
-    every run of the shipped Anaheim study (alns at its default limit) is found in its cache."""
+def test_shipped_results_keep_their_run_keys():
+    """A spec without time limits has the run keys of the grids run before the field existed:
+    the 330 runs of the shipped Anaheim study (alns at its default limit) have the keys of its
+    results table."""
+    import pandas as pd
+
     spec = load_spec(ROOT / "experiments" / "anaheim-static.toml")
-    cache = ResultCache(ROOT / "results" / "anaheim-static" / "cache")
+    shipped = set(pd.read_csv(ROOT / "results" / "anaheim-static" / "results.csv")["run_key"])
     inst = load_instance(spec.instance)
     keys = plan_runs(spec.runs(), inst, dataset_from_spec(spec.dataset, inst))
-    assert len(keys) == 330 and all(k in cache for k in keys)
+    assert len(keys) == 330 and set(keys) == shipped
 
 
 def test_execute_run_passes_the_limit(monkeypatch, grid_instance, grid_gt):
