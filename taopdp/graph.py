@@ -68,23 +68,24 @@ def all_pairs_lengths(adjacency: Sequence[Sequence[tuple]]) -> list[list[float]]
     """Shortest lengths between all vertex pairs of a compact graph (one Dijkstra per vertex).
 
     ``adjacency[a]`` lists the edges out of vertex ``a`` as tuples starting ``(b, length, ...)``;
-    the result is ``dist[a][b]`` (``inf`` when ``b`` cannot be reached). Sums are taken edge by
-    edge from the source, as :func:`shortest_times` does.
+    the result is ``dist[a][b]`` (``inf`` when ``b`` cannot be reached).
     """
-    n = len(adjacency)
-    out = []
-    for s in range(n):
-        d = [math.inf] * n
-        d[s] = 0.0
-        heap = [(0.0, s)]
-        while heap:
-            dx, x = heapq.heappop(heap)
-            if dx > d[x]:
-                continue
-            for edge in adjacency[x]:
-                y, nd = edge[0], dx + edge[1]
-                if nd < d[y]:
-                    d[y] = nd
-                    heapq.heappush(heap, (nd, y))
-        out.append(d)
-    return out
+    return [lengths_from(adjacency, s) for s in range(len(adjacency))]
+
+
+def lengths_from(adjacency: Sequence[Sequence[tuple]], s: int) -> list[float]:
+    """Shortest lengths from ``s`` of a compact graph (``adjacency`` as :func:`all_pairs_lengths`'s),
+    summed edge by edge from the source, as :func:`shortest_times` does."""
+    d = [math.inf] * len(adjacency)
+    d[s] = 0.0
+    heap = [(0.0, s)]
+    while heap:
+        dx, x = heapq.heappop(heap)
+        if dx > d[x]:
+            continue
+        for edge in adjacency[x]:
+            y, nd = edge[0], dx + edge[1]
+            if nd < d[y]:
+                d[y] = nd
+                heapq.heappush(heap, (nd, y))
+    return d

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 from typing import TYPE_CHECKING
 
-from taopdp.graph import all_pairs_lengths
+from taopdp import graph
 from taopdp.plan import Plan, Route
 
 if TYPE_CHECKING:
@@ -136,11 +136,11 @@ class Problem:
 
     def all_pairs(self) -> list[list[float]]:
         """``dist[x][y]``: shortest length from ``x`` to ``y`` (one Dijkstra per vertex)."""
-        return all_pairs_lengths(self.succ)
+        return graph.all_pairs_lengths(self.succ)
 
     def lengths_from(self, x: int) -> list[float]:
         """Row ``x`` of :meth:`all_pairs`: shortest lengths from ``x`` (one Dijkstra)."""
-        return _dijkstra(self.succ, x)
+        return graph.lengths_from(self.succ, x)
 
     def lengths_to(self, v: int) -> list[float]:
         """Shortest lengths from every vertex to ``v`` (one Dijkstra on the reversed edges)."""
@@ -149,7 +149,7 @@ class Problem:
             for a, out in enumerate(self.succ):
                 for b, ln, _ in out:
                     self._pred[b].append((a, ln))
-        return _dijkstra(self._pred, v)
+        return graph.lengths_from(self._pred, v)
 
     def unreachable_uavs(self) -> list[tuple[str, float, float]]:
         """``(uav, shortest length, budget in metres)`` of every UAV that cannot reach its end."""
@@ -303,20 +303,3 @@ class RouteState:
         return Plan(tuple(Route(u.id, tuple(ids[v] for v in r))
                           for u, r in zip(self.problem.uavs, self.routes, strict=True)))
 
-
-def _dijkstra(adjacency: list, s: int) -> list[float]:
-    """Shortest lengths from ``s`` over ``adjacency[a]`` = ``[(b, length, ...), ...]``, summed edge
-    by edge from ``s`` as :func:`taopdp.graph.all_pairs_lengths` does."""
-    d = [INF] * len(adjacency)
-    d[s] = 0.0
-    heap = [(0.0, s)]
-    while heap:
-        dx, x = heapq.heappop(heap)
-        if dx > d[x]:
-            continue
-        for edge in adjacency[x]:
-            y, nd = edge[0], dx + edge[1]
-            if nd < d[y]:
-                d[y] = nd
-                heapq.heappush(heap, (nd, y))
-    return d
