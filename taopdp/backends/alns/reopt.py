@@ -291,7 +291,7 @@ def _draw(weighted: list[tuple[float, list[int]]], rng: random.Random) -> list[i
 
 
 @dataclass(frozen=True)
-class Rounding:
+class Rounding(Restart):
     """A restart by randomised rounding of the pool's LP relaxation (Raghavan & Thompson 1987)
     as a destroy-and-rebuild operator. The LP of the set packing over the pool, with the current
     plan, is solved (:meth:`~.pool.RoutePool.support`); every route goes back to the start plan;
@@ -303,15 +303,9 @@ class Rounding:
     after it keep it with its route, so the plan does. A UAV left without any route that keeps
     the rule goes first in the next try (at most one try per UAV). Then local search and
     :func:`descend`. When the LP's solution is the current plan, rounding would only rebuild it:
-    a :class:`Restart` instead (anaheim-fleet10, 10 UAVs at 5 s: 129.15 with rounding alone,
+    the :class:`Restart` it extends instead (anaheim-fleet10, 10 UAVs at 5 s: 129.15 with rounding alone,
     135.85 with the GRASP restart). Leaves nothing to repair; ``None`` (plan unchanged) if the LP
     is not solved in time or every try left a UAV without a route."""
-
-    opt: RouteOptimiser
-    pool: RoutePool
-    start: list[list[int]]
-    choice: int
-    deadline: float
 
     def __call__(self, search: Search, rng: random.Random) -> Touched | None:
         state = search.state
@@ -320,7 +314,7 @@ class Rounding:
             return None
         current = [sorted(tuple(state.routes[k]) for k in m) for m in self.pool.members]
         if all(sorted(tuple(r) for _, r in s) == c for s, c in zip(support, current, strict=True)):
-            return Restart(self.opt, self.pool, self.start, self.choice, self.deadline)(search, rng)
+            return super().__call__(search, rng)
         saved = state.copy_routes()
         order = list(range(len(state.routes)))
         rng.shuffle(order)
