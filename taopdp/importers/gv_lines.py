@@ -22,10 +22,10 @@ import random
 from dataclasses import replace
 
 import numpy as np
-from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from taopdp.errors import InstanceError
+from taopdp.graph import _csgraph
 from taopdp.instance import UAV, GVSchedule, Instance
 
 #: leg length between consecutive stops, as fractions of the UAV range
@@ -39,16 +39,9 @@ class _Lengths:
     """Shortest lengths (metres) of a network: ``frm(a)[v]`` = d(a, v), ``to(a)[v]`` = d(v, a)."""
 
     def __init__(self, inst: Instance) -> None:
-        net = inst.network
-        self.ids = list(net.node_ids)
-        idx = {v: i for i, v in enumerate(self.ids)}
-        best: dict[tuple[int, int], float] = {}
-        for e in net.edges:
-            key = (idx[e.tail], idx[e.head])
-            best[key] = min(e.length, best.get(key, e.length))
-        rows, cols = zip(*best, strict=True)
+        ids, self.g = _csgraph(inst.network)
+        self.ids = list(ids)
         n = len(self.ids)
-        self.g = csr_matrix((list(best.values()), (rows, cols)), shape=(n, n))
         self.full = dijkstra(self.g, directed=True) if n <= MATRIX_VERTICES else None
         self._gt = None if self.full is not None else self.g.T.tocsr()
         self._rows: dict[tuple[int, bool], np.ndarray] = {}
