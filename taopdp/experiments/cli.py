@@ -189,10 +189,13 @@ def _stamps(result) -> str:
     from taopdp.experiments.grid import backend_stamp
 
     rows = {r["key"]: r for r in result.rows}
+    now: dict[str, dict] = {}
     pairs = set()
     for key in result.stale:
         old = rows[key]["backend_stamp"]
-        new = backend_stamp(old["name"])
+        if old["name"] not in now:
+            now[old["name"]] = backend_stamp(old["name"])
+        new = now[old["name"]]
         what = (f"version {old['version'] or '?'} → {new['version'] or '?'}" if old["version"] != new["version"]
                 else "other settings")
         pairs.add(f"{old['name']} {what}")
