@@ -158,7 +158,7 @@ def run_policy(
             change = pending.pop(0) if pending else None
             seg_end = float(change.time) if change else (h + 1) * period
             last = change is None and h == flights - 1
-            external = setup.external_between(-math.inf if idx == 0 else seg_start, math.inf if last else seg_end)
+            external = setup.external_of_flight(idx, seg_start, seg_end, last)
             flown = fly(inst_h, tasks, plan, change, external)
             state.observe(flown.observations)
             rec = FlightRecord(

@@ -279,9 +279,8 @@ def run_live(
                 if scripted is not None:
                     changed, new = [scripted.uav], {scripted.uav: Target(scripted.vertex, -1)}
                 change = RendezvousChange(float(t), changed[0], new[changed[0]].vertex) if changed else None
-                last = change is None and h == flights - 1     # other sensors' observations as the driver's
-                external = setup.external_between(-math.inf if idx == 0 else seg_start,
-                                                  math.inf if last else float(t) if change else leg_end)
+                external = setup.external_of_flight(idx, seg_start, float(t) if change else leg_end,
+                                                    change is None and h == flights - 1)
                 flown = fly(inst_h, tasks, plan, change, external)
                 _fill(truth, session)
                 state.observe(flown.observations)

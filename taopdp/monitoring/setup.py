@@ -215,6 +215,11 @@ class RunSetup:
         """The other sensors' observations at times in ``(after, until]``, in time order."""
         return [o for o in self.observations if after < o.time <= until]
 
+    def external_of_flight(self, index: int, start: float, end: float, last: bool) -> list[ExternalObservation]:
+        """The other sensors' observations flown with flight ``index`` (run time ``start`` to
+        ``end``): the first flight also takes those before it, the last one those after it."""
+        return self.external_between(-math.inf if index == 0 else start, math.inf if last else end)
+
     # -- the ground truth on the run's horizon ---------------------------------------------------
 
     @cached_property
