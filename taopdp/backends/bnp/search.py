@@ -493,12 +493,11 @@ class BranchAndPrice:
         if not active:
             return None
         net = self.classes[g].net
+        item_of = {"pair": np.asarray(net.pair), "vertex": np.asarray(net.head)}
         per_arc: list[list[int]] = [[] for _ in range(net.n_arcs)]
         for k, (cut, _) in enumerate(active):
-            item_of = net.pair if cut.kind == "pair" else net.head
-            for a in range(net.n_arcs):
-                if item_of[a] in cut.items:
-                    per_arc[a].append(k)
+            for a in np.flatnonzero(np.isin(item_of[cut.kind], list(cut.items))).tolist():
+                per_arc[a].append(k)
         ptr = np.zeros(net.n_arcs + 1, dtype=np.int64)
         ptr[1:] = np.cumsum([len(ks) for ks in per_arc])
         return CutDuals(ptr, np.array([k for ks in per_arc for k in ks], dtype=np.int64),
